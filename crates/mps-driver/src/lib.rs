@@ -1,0 +1,1 @@
+//! Scene loading, the semi-implicit MPS time loop, outputs and the command-line driver. (under construction)

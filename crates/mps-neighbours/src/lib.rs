@@ -1,0 +1,1 @@
+//! Cell-list neighbour search with periodic images for MPS particles. (under construction)
