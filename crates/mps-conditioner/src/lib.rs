@@ -1,1 +1,161 @@
-//! Recirculation flow conditioner (Eqs. 10-13) and warm-up acceleration (section 3.3). (under construction)
+//! Recirculation flow conditioner and warm-up acceleration of the seed paper (Bellezi et al., "Flow
+//! conditioning modeling and application to particle method", sections 3.2 and 3.3).
+//!
+//! # What it is for
+//! The "recirculation tunnel" is a domain periodic in x: particles leaving downstream re-enter upstream,
+//! carrying the cylinder's wake with them. The flow conditioner, a region `[x0, x1]` just downstream of the
+//! re-entry, wipes that wake out again, like the honeycomb and propeller of a wind tunnel:
+//! - [`FlowConditioner`] adds a damping acceleration towards a target profile U(y) to the explicit
+//!   acceleration of the fluid particles inside the region (Eqs. 10-13), and sets the transverse velocity to
+//!   zero when a particle crosses x0 (section 3.2);
+//! - [`WarmUp`] is the start-up of section 3.3: all particles start from rest, a uniform streamwise
+//!   acceleration acts on the whole domain, the streamwise velocity is capped at U, and the conditioner is
+//!   off; afterwards the conditioner takes over;
+//! - [`Recirculation`] combines the two and switches between them in time.
+//!
+//! # What it is not for
+//! It moves no particle, does not know the time loop, and does not wrap positions or re-inject particles
+//! across the periodic seam (the neighbour search and the driver do that, with
+//! [`mps_core::Domain::wrap`]). It returns accelerations and edits velocities; the driver decides when to
+//! call it: the accelerations with the positions and velocities at the start of the step (the paper's
+//! "previous time step"), the transverse reset and the warm-up cap after the step.
+//!
+//! # Equations
+//! - Eq. 10: `[Du/Dt]_exp = nu lap(u) + f_ext/rho + g + du_flux/dt`; this crate supplies the last term.
+//! - Eqs. 11-12: `du_x,flux/dt = f(x) (U(y) - u_x)`, `du_y,flux/dt = 0` ([`FlowConditioner::acceleration`]).
+//! - Eq. 13: `f(x) = a0 (sin(pi (x - x0)/(x1 - x0) - pi/2) + 1)/2` on `[x0, x1]`, 0 elsewhere
+//!   ([`FlowConditioner::shape`]).
+//! - Section 3.2: `u_y = 0` for a particle crossing x0 in +x ([`FlowConditioner::apply_transverse_reset`]).
+//! - Stability of the explicit damping: `a0 dt <= 0.5` ([`FlowConditioner::check_time_step`]).
+//! - Section 3.3: `du_x/dt = a` for `t < T`, `T = 1.5 U / a` by default, `u_x <= U` ([`WarmUp`]).
+
+mod conditioner;
+mod error;
+mod profile;
+mod warm_up;
+
+pub use conditioner::{FlowConditioner, FlowConditionerConfig, MAX_INTENSITY_TIME_STEP};
+pub use error::ConditionerError;
+pub use profile::{DEFAULT_TARGET_VELOCITY, TargetProfile};
+pub use warm_up::{DEFAULT_RAMP_TIME, DURATION_FACTOR, WarmUp, WarmUpConfig};
+
+use glam::DVec2;
+use mps_core::{Domain, ParticleKind};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Scene-file configuration of the whole recirculation technique: the conditioner and its warm-up.
+///
+/// In a RON scene: `(conditioner: (start: 0.5, end: 3.0, intensity: 10.0), warm_up: ())`; `warm_up` may be
+/// left out (defaults of [`WarmUpConfig`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecirculationConfig {
+    /// The flow conditioner (section 3.2). Required.
+    pub conditioner: FlowConditionerConfig,
+    /// The warm-up (section 3.3). Default: all defaults of [`WarmUpConfig`].
+    #[serde(default)]
+    pub warm_up: WarmUpConfig,
+}
+
+/// The conditioner and its warm-up, switched in time: the warm-up acceleration acts on every fluid
+/// particle while `t < warm_up.duration`, the conditioner afterwards.
+///
+/// Every method takes `t`, the time (s) at the **start** of the step being computed, so that a whole step
+/// belongs either to the warm-up or to the conditioned phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Recirculation {
+    /// The flow conditioner.
+    pub conditioner: FlowConditioner,
+    /// The warm-up, resolved with U = the largest target velocity of the conditioner's profile.
+    pub warm_up: WarmUp,
+}
+
+impl Recirculation {
+    /// Validates and resolves both parts (see [`FlowConditioner::new`] and [`WarmUp::new`]).
+    pub fn new(config: &RecirculationConfig, domain: &Domain) -> Result<Self, ConditionerError> {
+        let conditioner = FlowConditioner::new(config.conditioner, domain)?;
+        let warm_up = WarmUp::new(&config.warm_up, conditioner.target().max_velocity())?;
+        Ok(Self { conditioner, warm_up })
+    }
+
+    /// Whether the warm-up is active at time `t` (s).
+    #[inline]
+    pub fn is_warming_up(&self, t: f64) -> bool {
+        self.warm_up.is_active(t)
+    }
+
+    /// The extra explicit acceleration (m/s^2) of a fluid particle at `position` (m) moving at `velocity`
+    /// (m/s), at time `t` (s): `(a, 0)` everywhere while warming up, the conditioner term of Eqs. 10-12
+    /// afterwards.
+    #[inline]
+    pub fn explicit_acceleration(&self, t: f64, position: DVec2, velocity: DVec2) -> DVec2 {
+        if self.is_warming_up(t) {
+            DVec2::new(self.warm_up.acceleration, 0.0)
+        } else {
+            self.conditioner.acceleration(position, velocity)
+        }
+    }
+
+    /// Adds [`Recirculation::explicit_acceleration`] to `acceleration[i]` for every fluid particle, in
+    /// parallel.
+    ///
+    /// # Panics
+    /// If the slices do not all have the same length.
+    pub fn add_explicit_acceleration(
+        &self,
+        t: f64,
+        positions: &[DVec2],
+        velocities: &[DVec2],
+        kinds: &[ParticleKind],
+        acceleration: &mut [DVec2],
+    ) {
+        if !self.is_warming_up(t) {
+            self.conditioner.add_acceleration(positions, velocities, kinds, acceleration);
+            return;
+        }
+        let n = acceleration.len();
+        assert!(
+            positions.len() == n && velocities.len() == n && kinds.len() == n,
+            "add_explicit_acceleration: slice lengths differ"
+        );
+        let a = DVec2::new(self.warm_up.acceleration, 0.0);
+        acceleration.par_iter_mut().zip(kinds.par_iter()).for_each(|(acc, &kind)| {
+            if kind == ParticleKind::Fluid {
+                *acc += a;
+            }
+        });
+    }
+
+    /// After a step that started at `t`: the warm-up cap `u_x <= U` on every fluid particle while warming
+    /// up ([`WarmUp::cap_all`]), the transverse reset at x0 afterwards
+    /// ([`FlowConditioner::apply_transverse_reset`]). Returns the number of particles changed.
+    ///
+    /// # Panics
+    /// If the slices do not all have the same length.
+    pub fn finish_step(
+        &self,
+        t: f64,
+        old_positions: &[DVec2],
+        new_positions: &[DVec2],
+        velocities: &mut [DVec2],
+        kinds: &[ParticleKind],
+    ) -> usize {
+        let n = velocities.len();
+        assert!(
+            old_positions.len() == n && new_positions.len() == n && kinds.len() == n,
+            "finish_step: slice lengths differ"
+        );
+        if self.is_warming_up(t) {
+            self.warm_up.cap_all(velocities, kinds)
+        } else {
+            self.conditioner.apply_transverse_reset(old_positions, new_positions, velocities, kinds)
+        }
+    }
+
+    /// The time-step check of the conditioner ([`FlowConditioner::check_time_step`]). The warm-up sets no
+    /// limit: forward Euler is exact for a constant acceleration.
+    pub fn check_time_step(&self, dt: f64) -> Result<(), ConditionerError> {
+        self.conditioner.check_time_step(dt)
+    }
+}

@@ -8,11 +8,7 @@ use serde::{Deserialize, Serialize};
 /// blow-up check reports, not something an operator should turn into a NaN.
 #[inline]
 pub fn weight(r: f64, influence_radius: f64) -> f64 {
-    if r > 0.0 && r < influence_radius {
-        influence_radius / r - 1.0
-    } else {
-        0.0
-    }
+    if r > 0.0 && r < influence_radius { influence_radius / r - 1.0 } else { 0.0 }
 }
 
 /// Influence radii in units of the initial particle spacing `l0`.

@@ -26,3 +26,24 @@ pub use particles::{NO_BODY, ParticleKind, Particles, PermuteScratch, gather};
 pub const DIMENSIONS: usize = 2;
 
 pub use glam::DVec2;
+
+/// Sum of `f(i)` over `0..n` in a fixed order: parallel over fixed chunks, then serial over the chunk sums.
+/// Unlike a rayon `sum`, the association of the additions does not depend on scheduling, so results are
+/// the same on every run and for every thread count.
+pub fn deterministic_sum<T, F>(n: usize, f: F) -> T
+where
+    T: Send + Copy + Default + std::ops::Add<Output = T>,
+    F: Fn(usize) -> T + Sync,
+{
+    use rayon::prelude::*;
+    const CHUNK: usize = 2048;
+    let chunks = n.div_ceil(CHUNK);
+    if chunks <= 1 {
+        return (0..n).fold(T::default(), |acc, i| acc + f(i));
+    }
+    let partial: Vec<T> = (0..chunks)
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).fold(T::default(), |acc, i| acc + f(i)))
+        .collect();
+    partial.into_iter().fold(T::default(), |acc, x| acc + x)
+}

@@ -1,0 +1,285 @@
+//! The flow conditioner of section 3.2: the shape function (Eq. 13), the damping acceleration
+//! (Eqs. 10-12) and the transverse-velocity reset at the region's start.
+
+use std::f64::consts::PI;
+
+use glam::DVec2;
+use mps_core::{Domain, ParticleKind};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{ConditionerError, TargetProfile};
+
+/// Largest allowed `a0 * dt` for the explicit damping term (dimensionless).
+///
+/// Forward Euler of `du/dt = a0 (U - u)` multiplies the deviation `U - u` by `1 - a0 dt` per step: it is
+/// stable for `a0 dt < 2`, monotone (never overshoots U) for `a0 dt < 1`, and within 0.5 the per-step
+/// factor stays in `[0.5, 1)`. [`FlowConditioner::check_time_step`] refuses anything above this value.
+pub const MAX_INTENSITY_TIME_STEP: f64 = 0.5;
+
+fn default_true() -> bool {
+    true
+}
+
+/// Scene-file configuration of the flow conditioner (paper section 3.2, Fig. 4).
+///
+/// In a RON scene:
+/// `(start: 0.5, end: 3.0, intensity: 10.0, target: Uniform(velocity: 3.0), zero_transverse_at_start: true)`;
+/// `target` and `zero_transverse_at_start` may be left out.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlowConditionerConfig {
+    /// Start of the conditioning region, x0 (m). Required. Must lie in the domain's x extent and be less
+    /// than `end`.
+    pub start: f64,
+    /// End of the conditioning region, x1 (m). Required. Must lie in the domain's x extent.
+    pub end: f64,
+    /// Acceleration intensity a0 (1/s) of Eq. 13: the damping rate at `x = end`. Required, positive.
+    ///
+    /// A fluid particle crossing the region at speed `c` has its deviation `U - u_x` multiplied by about
+    /// `exp(-a0 (end - start) / (2 c))` ([`FlowConditioner::passage_damping_factor`]); the explicit update
+    /// needs `a0 dt <= 0.5` ([`MAX_INTENSITY_TIME_STEP`]).
+    pub intensity: f64,
+    /// Target streamwise velocity profile U(y) of Eq. 12. Default: uniform 3 m/s.
+    #[serde(default)]
+    pub target: TargetProfile,
+    /// Whether a fluid particle crossing `start` in the +x direction has its transverse velocity u_y set to
+    /// zero (section 3.2: "the transverse component of its velocity is set to zero"). Default `true`.
+    #[serde(default = "default_true")]
+    pub zero_transverse_at_start: bool,
+}
+
+/// The validated flow conditioner, ready to evaluate: built by [`FlowConditioner::new`].
+///
+/// It evaluates the damping acceleration of Eqs. 10-12 with the shape function of Eq. 13 and performs the
+/// transverse-velocity reset at x0. It moves no particle and knows nothing of the time loop: the driver
+/// adds [`FlowConditioner::acceleration`] to the explicit acceleration of each fluid particle (evaluated
+/// with the position and velocity at the start of the step, as the paper states) and calls
+/// [`FlowConditioner::apply_transverse_reset`] after the positions have been updated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowConditioner {
+    config: FlowConditionerConfig,
+    domain: Domain,
+}
+
+impl FlowConditioner {
+    /// Validates `config` against `domain` and builds the conditioner.
+    ///
+    /// Checks: `start` and `end` finite with `start < end`; both within `[domain.min.x, domain.max.x]`;
+    /// `intensity` positive and finite; the target profile valid ([`TargetProfile::validate`]).
+    pub fn new(config: FlowConditionerConfig, domain: &Domain) -> Result<Self, ConditionerError> {
+        let FlowConditionerConfig { start, end, intensity, .. } = config;
+        if !(start.is_finite() && end.is_finite() && start < end) {
+            return Err(ConditionerError::EmptyRegion { start, end });
+        }
+        for (field, value) in [("conditioner.start", start), ("conditioner.end", end)] {
+            if !(value >= domain.min.x && value <= domain.max.x) {
+                return Err(ConditionerError::OutsideDomain {
+                    field,
+                    value,
+                    min: domain.min.x,
+                    max: domain.max.x,
+                });
+            }
+        }
+        if !(intensity.is_finite() && intensity > 0.0) {
+            return Err(ConditionerError::InvalidIntensity { value: intensity });
+        }
+        config.target.validate()?;
+        Ok(Self { config, domain: *domain })
+    }
+
+    /// The configuration it was built from.
+    #[inline]
+    pub fn config(&self) -> &FlowConditionerConfig {
+        &self.config
+    }
+
+    /// The domain it was built for.
+    #[inline]
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// Start of the region x0 (m).
+    #[inline]
+    pub fn start(&self) -> f64 {
+        self.config.start
+    }
+
+    /// End of the region x1 (m).
+    #[inline]
+    pub fn end(&self) -> f64 {
+        self.config.end
+    }
+
+    /// Intensity a0 (1/s).
+    #[inline]
+    pub fn intensity(&self) -> f64 {
+        self.config.intensity
+    }
+
+    /// Target profile U(y).
+    #[inline]
+    pub fn target(&self) -> &TargetProfile {
+        &self.config.target
+    }
+
+    /// Whether `x` (m, a wrapped position) lies in the conditioning region `[x0, x1]`.
+    #[inline]
+    pub fn contains(&self, x: f64) -> bool {
+        x >= self.config.start && x <= self.config.end
+    }
+
+    /// Shape function f(x) (1/s), Eq. 13:
+    /// `f(x) = a0 (sin(pi (x - x0)/(x1 - x0) - pi/2) + 1)/2` for `x0 <= x <= x1`, zero elsewhere.
+    ///
+    /// Evaluated in the equivalent form `a0 (1 - cos(pi s))/2`, `s = (x - x0)/(x1 - x0)`, which gives
+    /// `f(x0) = 0` and `f(x1) = a0` exactly. f rises smoothly from 0 at x0 (value and slope zero, so f is
+    /// continuously differentiable across x0) to a0 at x1 with zero slope from the inside; past x1 it drops
+    /// to zero, as the paper's region ends there. `x` is a wrapped position.
+    #[inline]
+    pub fn shape(&self, x: f64) -> f64 {
+        if !self.contains(x) {
+            return 0.0;
+        }
+        let s = (x - self.config.start) / (self.config.end - self.config.start);
+        0.5 * self.config.intensity * (1.0 - (PI * s).cos())
+    }
+
+    /// Conditioner acceleration (m/s^2), Eqs. 10-12: `(f(x) (U(y) - u_x), 0)` at `position` (m) for a
+    /// particle moving at `velocity` (m/s); zero outside the region. The transverse component is not damped
+    /// here: it is reset at x0 by [`FlowConditioner::apply_transverse_reset`].
+    ///
+    /// Apply to fluid particles only, with the position and velocity at the start of the step.
+    #[inline]
+    pub fn acceleration(&self, position: DVec2, velocity: DVec2) -> DVec2 {
+        let f = self.shape(position.x);
+        if f == 0.0 {
+            return DVec2::ZERO;
+        }
+        DVec2::new(f * (self.config.target.velocity_at(position.y) - velocity.x), 0.0)
+    }
+
+    /// Adds [`FlowConditioner::acceleration`] to `acceleration[i]` (m/s^2) for every fluid particle
+    /// (in parallel). Wall and dummy particles are left alone.
+    ///
+    /// # Panics
+    /// If the slices do not all have the same length.
+    pub fn add_acceleration(
+        &self,
+        positions: &[DVec2],
+        velocities: &[DVec2],
+        kinds: &[ParticleKind],
+        acceleration: &mut [DVec2],
+    ) {
+        let n = acceleration.len();
+        assert!(
+            positions.len() == n && velocities.len() == n && kinds.len() == n,
+            "add_acceleration: slice lengths differ"
+        );
+        acceleration
+            .par_iter_mut()
+            .zip(positions.par_iter().zip(velocities.par_iter()).zip(kinds.par_iter()))
+            .for_each(|(a, ((&r, &u), &kind))| {
+                if kind == ParticleKind::Fluid {
+                    *a += self.acceleration(r, u);
+                }
+            });
+    }
+
+    /// Checks the explicit stability of the damping term for time step `dt` (s): refuses
+    /// `a0 dt > 0.5` ([`MAX_INTENSITY_TIME_STEP`]).
+    pub fn check_time_step(&self, dt: f64) -> Result<(), ConditionerError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ConditionerError::InvalidTimeStep { dt });
+        }
+        let intensity = self.config.intensity;
+        let product = intensity * dt;
+        if product > MAX_INTENSITY_TIME_STEP {
+            return Err(ConditionerError::TimeStepTooLarge {
+                intensity,
+                dt,
+                product,
+                limit: MAX_INTENSITY_TIME_STEP,
+                max_intensity: MAX_INTENSITY_TIME_STEP / dt,
+                max_dt: self.max_time_step(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Largest time step (s) the damping term allows: `0.5 / a0`.
+    #[inline]
+    pub fn max_time_step(&self) -> f64 {
+        MAX_INTENSITY_TIME_STEP / self.config.intensity
+    }
+
+    /// Factor (dimensionless) by which one pass through the region multiplies the deviation `U - u_x` of a
+    /// particle advected at constant speed `speed` (m/s, positive):
+    /// `exp(-integral of f dx / speed) = exp(-a0 (x1 - x0) / (2 speed))`. A design aid for choosing a0;
+    /// the real particle speeds up or slows down as it is conditioned.
+    pub fn passage_damping_factor(&self, speed: f64) -> f64 {
+        (-0.5 * self.config.intensity * (self.config.end - self.config.start) / speed).exp()
+    }
+
+    /// Whether a particle that moved from x `old_x` to x `new_x` (m, wrapped positions) during one step
+    /// crossed x0 in the +x direction, i.e. an image of x0 lies in the half-open interval
+    /// `(old_x, old_x + dx]` where `dx` is the displacement (minimum image on a periodic x axis, so a
+    /// particle that jumped across the seam moved by a short positive `dx`, not by almost `-L`).
+    ///
+    /// The half-open convention counts every crossing exactly once: a particle that lands exactly on x0 is
+    /// counted in that step, not in the next. Valid for displacements shorter than half a period.
+    #[inline]
+    pub fn crossed_start(&self, old_x: f64, new_x: f64) -> bool {
+        let x0 = self.config.start;
+        let (dx, ahead) = if self.domain.periodic[0] {
+            let length = self.domain.size().x;
+            let dx = self.domain.minimum_image(DVec2::new(new_x - old_x, 0.0)).x;
+            // Distance from the old position forward to the next image of x0, in [0, L).
+            (dx, (x0 - old_x).rem_euclid(length))
+        } else {
+            (new_x - old_x, x0 - old_x)
+        };
+        ahead > 0.0 && ahead <= dx
+    }
+
+    /// Transverse reset of section 3.2: every fluid particle that crossed x0 in the +x direction during
+    /// the step ([`FlowConditioner::crossed_start`], from `old_positions` to `new_positions`, m) gets its
+    /// transverse velocity `velocities[i].y` set to zero. Runs in parallel; returns the number of particles
+    /// reset (a diagnostic). Does nothing, and returns 0, when `zero_transverse_at_start` is off.
+    ///
+    /// Call it once per step, after the positions have been updated (and wrapped) and the velocities
+    /// corrected, with the positions saved at the start of the step.
+    ///
+    /// # Panics
+    /// If the slices do not all have the same length.
+    pub fn apply_transverse_reset(
+        &self,
+        old_positions: &[DVec2],
+        new_positions: &[DVec2],
+        velocities: &mut [DVec2],
+        kinds: &[ParticleKind],
+    ) -> usize {
+        let n = velocities.len();
+        assert!(
+            old_positions.len() == n && new_positions.len() == n && kinds.len() == n,
+            "apply_transverse_reset: slice lengths differ"
+        );
+        if !self.config.zero_transverse_at_start {
+            return 0;
+        }
+        velocities
+            .par_iter_mut()
+            .zip(old_positions.par_iter().zip(new_positions.par_iter()).zip(kinds.par_iter()))
+            .map(|(u, ((old, new), &kind))| {
+                if kind == ParticleKind::Fluid && self.crossed_start(old.x, new.x) {
+                    u.y = 0.0;
+                    1
+                } else {
+                    0
+                }
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,130 @@
+//! Neighbour search against brute force.
+
+use super::*;
+use mps_core::Domain;
+
+/// Small deterministic generator (xorshift) so that the tests need no extra crates and are reproducible.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn random_positions(domain: &Domain, n: usize, seed: u64) -> Vec<DVec2> {
+    let mut rng = Rng(seed);
+    let size = domain.size();
+    (0..n).map(|_| domain.min + DVec2::new(rng.next() * size.x, rng.next() * size.y)).collect()
+}
+
+fn check_against_brute_force(domain: Domain, n: usize, radius: f64, skin: f64, seed: u64) {
+    let positions = random_positions(&domain, n, seed);
+    let mut list = NeighbourList::new(domain, radius, skin).unwrap();
+    list.build(&positions).unwrap();
+    let mut found = Vec::new();
+    for i in 0..n {
+        for nb in list.neighbours(i, &positions, radius) {
+            found.push((i, nb.j, nb.displacement));
+            assert!((nb.distance - nb.displacement.length()).abs() < 1e-14);
+        }
+    }
+    let mut expected = brute_force_pairs(&domain, &positions, radius);
+    let key = |t: &(usize, usize, DVec2)| (t.0, t.1);
+    found.sort_by_key(key);
+    expected.sort_by_key(key);
+    assert_eq!(found.len(), expected.len(), "pair count differs from brute force");
+    for (f, e) in found.iter().zip(&expected) {
+        assert_eq!((f.0, f.1), (e.0, e.1));
+        assert!((f.2 - e.2).length() < 1e-12, "displacement differs: {:?} vs {:?}", f.2, e.2);
+    }
+}
+
+#[test]
+fn matches_brute_force_without_periodic_axes() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(3.0, 2.0), [false, false]).unwrap();
+    check_against_brute_force(d, 800, 0.21, 0.0, 1);
+    check_against_brute_force(d, 800, 0.21, 0.05, 2);
+}
+
+#[test]
+fn matches_brute_force_periodic_in_x() {
+    let d = Domain::new(DVec2::new(-1.0, 0.0), DVec2::new(2.0, 1.5), [true, false]).unwrap();
+    check_against_brute_force(d, 700, 0.31, 0.03, 3);
+}
+
+#[test]
+fn matches_brute_force_periodic_in_both_axes() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(1.0, 1.0), [true, true]).unwrap();
+    check_against_brute_force(d, 600, 0.15, 0.02, 4);
+    // A period just over twice the radius: only two or three cells per axis, each visited once.
+    check_against_brute_force(d, 300, 0.3, 0.15, 5);
+}
+
+#[test]
+fn cells_tile_the_period_exactly() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(15.0, 4.5), [true, false]).unwrap();
+    let list = NeighbourList::new(d, 0.155, 0.02).unwrap();
+    let [nx, _] = list.cells();
+    assert!((list.cell_size().x * nx as f64 - 15.0).abs() < 1e-12);
+    assert!(list.cell_size().x >= 0.175 && list.cell_size().y >= 0.175);
+}
+
+#[test]
+fn seam_pair_is_found_once_with_short_displacement() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(10.0, 1.0), [true, false]).unwrap();
+    let positions = vec![DVec2::new(0.05, 0.5), DVec2::new(9.95, 0.5)];
+    let mut list = NeighbourList::new(d, 0.3, 0.0).unwrap();
+    list.build(&positions).unwrap();
+    let nbs: Vec<_> = list.neighbours(0, &positions, 0.3).collect();
+    assert_eq!(nbs.len(), 1);
+    assert!((nbs[0].displacement.x + 0.1).abs() < 1e-12);
+}
+
+#[test]
+fn outside_a_wall_axis_is_an_error_and_nan_is_reported() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(10.0, 1.0), [true, false]).unwrap();
+    let mut list = NeighbourList::new(d, 0.3, 0.0).unwrap();
+    let err = list.build(&[DVec2::new(1.0, 0.5), DVec2::new(1.0, 1.5)]).unwrap_err();
+    assert!(err.to_string().contains("particle 1"), "{err}");
+    let err = list.build(&[DVec2::new(f64::NAN, 0.5)]).unwrap_err();
+    assert!(matches!(err, NeighbourError::NonFinite { index: 0, .. }), "{err}");
+}
+
+#[test]
+fn too_short_period_is_refused() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(0.5, 1.0), [true, false]).unwrap();
+    assert!(matches!(NeighbourList::new(d, 0.3, 0.0), Err(NeighbourError::PeriodTooShort { .. })));
+}
+
+#[test]
+fn validity_tracks_displacement_against_the_skin() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(2.0, 2.0), [true, true]).unwrap();
+    let mut positions = random_positions(&d, 200, 9);
+    let mut list = NeighbourList::new(d, 0.2, 0.04).unwrap();
+    list.build(&positions).unwrap();
+    assert!(list.is_valid_for(&positions));
+    positions[7].x = d.wrap(positions[7] + DVec2::new(0.019, 0.0)).x;
+    assert!(list.is_valid_for(&positions));
+    positions[7].x = d.wrap(positions[7] + DVec2::new(0.002, 0.0)).x;
+    assert!(!list.is_valid_for(&positions));
+}
+
+#[test]
+fn stride_grows_when_particles_cluster() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(2.0, 2.0), [false, false]).unwrap();
+    // 200 particles inside one small disc: every particle has 199 neighbours.
+    let positions: Vec<_> = (0..200)
+        .map(|k| {
+            DVec2::new(
+                1.0 + 0.01 * (k as f64 * 0.7).cos(),
+                1.0 + 0.01 * (k as f64 * 0.7).sin() * (k as f64 / 200.0),
+            )
+        })
+        .collect();
+    let mut list = NeighbourList::new(d, 0.2, 0.0).unwrap();
+    list.build(&positions).unwrap();
+    assert_eq!(list.neighbours(0, &positions, 0.2).count(), 199);
+}

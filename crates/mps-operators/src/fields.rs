@@ -1,0 +1,231 @@
+//! Per-particle operator evaluations (Eqs. 4-6).
+
+use crate::boundary::{WallModel, boundary_velocity};
+use glam::DVec2;
+use mps_core::{ParticleKind, ReferenceConstants, weight};
+use mps_neighbours::NeighbourList;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Pair form of the pressure gradient (Eq. 5 with `Phi = P`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GradientForm {
+    /// `(P_j - P_hat_i)` with `P_hat_i` the minimum pressure over `i` and its neighbours (Koshizuka-lab
+    /// `mps.c`). Every pair force is repulsive, which keeps particles from clumping; not momentum
+    /// conserving. The robust default.
+    #[default]
+    MinimumPressure,
+    /// `(P_j - P_i)`, Eq. 5 as printed in the paper.
+    Difference,
+    /// `(P_i + P_j)`, antisymmetric in the pair (momentum conserving) but biased: the prototype's
+    /// hydrostatic column came out 7.5 % too high with it.
+    Symmetric,
+}
+
+/// Read-only view of what every operator needs: positions, kinds, the neighbour list and the lattice
+/// reference constants.
+#[derive(Clone, Copy)]
+pub struct Operators<'a> {
+    /// Positions (m), wrapped.
+    pub positions: &'a [DVec2],
+    /// Particle kinds.
+    pub kinds: &'a [ParticleKind],
+    /// Neighbour list built for these positions (within its skin).
+    pub neighbours: &'a NeighbourList,
+    /// Reference constants of the initial lattice.
+    pub constants: &'a ReferenceConstants,
+}
+
+impl<'a> Operators<'a> {
+    /// Bundles the inputs.
+    pub fn new(
+        positions: &'a [DVec2],
+        kinds: &'a [ParticleKind],
+        neighbours: &'a NeighbourList,
+        constants: &'a ReferenceConstants,
+    ) -> Self {
+        debug_assert_eq!(positions.len(), kinds.len());
+        Self { positions, kinds, neighbours, constants }
+    }
+
+    /// Particle number density, Eq. 4, with the number-density radius, for every particle (all kinds take
+    /// part as neighbours: the dummy layers exist for this).
+    pub fn number_density(&self, out: &mut [f64]) {
+        let re = self.constants.number_density_radius;
+        out.par_iter_mut().enumerate().for_each(|(i, n)| {
+            *n = self.neighbours.neighbours(i, self.positions, re).map(|nb| weight(nb.distance, re)).sum();
+        });
+    }
+
+    /// Number density with the Laplacian radius, for every particle.
+    pub fn laplacian_number_density(&self, out: &mut [f64]) {
+        let re = self.constants.laplacian_radius;
+        out.par_iter_mut().enumerate().for_each(|(i, n)| {
+            *n = self.neighbours.neighbours(i, self.positions, re).map(|nb| weight(nb.distance, re)).sum();
+        });
+    }
+
+    /// Gradient of a scalar field, Eq. 5, for every particle, with all neighbours taking part.
+    pub fn gradient(&self, field: &[f64], out: &mut [DVec2]) {
+        let re = self.constants.gradient_radius;
+        let c = self.constants.gradient_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, g)| {
+            let mut sum = DVec2::ZERO;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                sum += (field[nb.j] - field[i]) * nb.displacement * weight(nb.distance, re)
+                    / (nb.distance * nb.distance);
+            }
+            *g = c * sum;
+        });
+    }
+
+    /// `P_hat_i`: the minimum pressure over particle `i` and its pressure-carrying neighbours (fluid and
+    /// wall, not dummy) within the gradient radius. Zero for dummies.
+    pub fn minimum_pressure(&self, pressure: &[f64], out: &mut [f64]) {
+        let re = self.constants.gradient_radius;
+        out.par_iter_mut().enumerate().for_each(|(i, m)| {
+            if !self.kinds[i].has_pressure() {
+                *m = 0.0;
+                return;
+            }
+            let mut min = pressure[i];
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                if self.kinds[nb.j].has_pressure() {
+                    min = min.min(pressure[nb.j]);
+                }
+            }
+            *m = min;
+        });
+    }
+
+    /// Pressure gradient on fluid particles (zero elsewhere), Eq. 5 with the pair form `form`; dummies do not
+    /// take part (they carry no pressure). `minimum` is [`Operators::minimum_pressure`] of `pressure`
+    /// (ignored unless `form` is [`GradientForm::MinimumPressure`]).
+    pub fn pressure_gradient(
+        &self,
+        pressure: &[f64],
+        minimum: &[f64],
+        form: GradientForm,
+        out: &mut [DVec2],
+    ) {
+        let re = self.constants.gradient_radius;
+        let c = self.constants.gradient_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, g)| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                *g = DVec2::ZERO;
+                return;
+            }
+            let mut sum = DVec2::ZERO;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                if !self.kinds[nb.j].has_pressure() {
+                    continue;
+                }
+                let pair = pair_pressure(form, pressure[i], pressure[nb.j], minimum[i]);
+                sum += pair * nb.displacement * weight(nb.distance, re) / (nb.distance * nb.distance);
+            }
+            *g = c * sum;
+        });
+    }
+
+    /// Velocity divergence (the Eq. 5 form applied to a vector) on fluid and wall particles, over fluid and
+    /// wall neighbours; zero on dummies.
+    pub fn divergence(&self, velocity: &[DVec2], out: &mut [f64]) {
+        let re = self.constants.gradient_radius;
+        let c = self.constants.gradient_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, d)| {
+            if !self.kinds[i].has_pressure() {
+                *d = 0.0;
+                return;
+            }
+            let mut sum = 0.0;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                if self.kinds[nb.j].has_pressure() {
+                    sum += (velocity[nb.j] - velocity[i]).dot(nb.displacement) * weight(nb.distance, re)
+                        / (nb.distance * nb.distance);
+                }
+            }
+            *d = c * sum;
+        });
+    }
+
+    /// Laplacian of a scalar field, Eq. 6 with the Laplacian radius and lattice `lambda`, for every particle
+    /// with all neighbours.
+    pub fn laplacian(&self, field: &[f64], out: &mut [f64]) {
+        let re = self.constants.laplacian_radius;
+        let c = self.constants.laplacian_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, l)| {
+            let mut sum = 0.0;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                sum += (field[nb.j] - field[i]) * weight(nb.distance, re);
+            }
+            *l = c * sum;
+        });
+    }
+
+    /// Laplacian of the velocity on fluid particles (zero elsewhere), Eq. 6, with boundary neighbours
+    /// presenting the velocity of their body's [`WallModel`] (`models[body]`). The viscous acceleration is
+    /// `nu` times this.
+    pub fn velocity_laplacian(&self, velocity: &[DVec2], boundary: &Boundary<'_>, out: &mut [DVec2]) {
+        let re = self.constants.laplacian_radius;
+        let c = self.constants.laplacian_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, l)| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                *l = DVec2::ZERO;
+                return;
+            }
+            let ui = velocity[i];
+            let mut sum = DVec2::ZERO;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                let uj = if self.kinds[nb.j] == ParticleKind::Fluid {
+                    velocity[nb.j]
+                } else {
+                    boundary.velocity_seen_by(nb.j, ui, velocity[nb.j], nb.displacement)
+                };
+                sum += (uj - ui) * weight(nb.distance, re);
+            }
+            *l = c * sum;
+        });
+    }
+}
+
+/// The boundary data the viscous term and the force evaluation need: per-particle body id, normal and
+/// depth, and the wall model of each body id.
+#[derive(Clone, Copy)]
+pub struct Boundary<'a> {
+    /// Body id per particle.
+    pub body: &'a [u32],
+    /// Outward normal per particle.
+    pub normal: &'a [DVec2],
+    /// Depth below the surface per particle (m).
+    pub depth: &'a [f64],
+    /// Wall model by body id; ids beyond the slice use [`WallModel::NoSlip`].
+    pub models: &'a [WallModel],
+}
+
+impl Boundary<'_> {
+    /// Effective velocity of boundary particle `j` for fluid particle `i`.
+    #[inline]
+    pub fn velocity_seen_by(
+        &self,
+        j: usize,
+        fluid_velocity: DVec2,
+        wall_velocity: DVec2,
+        displacement: DVec2,
+    ) -> DVec2 {
+        let model = self.models.get(self.body[j] as usize).copied().unwrap_or_default();
+        boundary_velocity(model, fluid_velocity, wall_velocity, displacement, self.normal[j], self.depth[j])
+    }
+}
+
+/// The scalar pair factor of the pressure gradient for the given form.
+#[inline]
+pub(crate) fn pair_pressure(form: GradientForm, p_i: f64, p_j: f64, min_i: f64) -> f64 {
+    match form {
+        GradientForm::MinimumPressure => p_j - min_i,
+        GradientForm::Difference => p_j - p_i,
+        GradientForm::Symmetric => p_j + p_i,
+    }
+}
+
+#[cfg(test)]
+mod tests;

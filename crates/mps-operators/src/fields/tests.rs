@@ -1,0 +1,141 @@
+//! Operator identities on perfect lattices.
+
+use super::*;
+use crate::boundary::{WallModel, boundary_velocity};
+use mps_core::{Domain, KernelRadii};
+
+struct Lattice {
+    positions: Vec<DVec2>,
+    kinds: Vec<ParticleKind>,
+    list: NeighbourList,
+    constants: ReferenceConstants,
+}
+
+fn lattice(nx: usize, ny: usize, l0: f64, periodic: [bool; 2]) -> Lattice {
+    let domain = Domain::new(DVec2::ZERO, DVec2::new(nx as f64 * l0, ny as f64 * l0), periodic).unwrap();
+    let mut positions = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            positions.push(DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0));
+        }
+    }
+    let constants = ReferenceConstants::from_lattice(l0, KernelRadii::default());
+    let mut list = NeighbourList::new(domain, constants.max_radius(), 0.1 * l0).unwrap();
+    list.build(&positions).unwrap();
+    let kinds = vec![ParticleKind::Fluid; positions.len()];
+    Lattice { positions, kinds, list, constants }
+}
+
+impl Lattice {
+    fn ops(&self) -> Operators<'_> {
+        Operators::new(&self.positions, &self.kinds, &self.list, &self.constants)
+    }
+    /// Interior particles: at least `margin` from every non-periodic edge.
+    fn interior(&self, margin: f64) -> Vec<usize> {
+        let d = self.list.domain();
+        (0..self.positions.len())
+            .filter(|&i| {
+                let p = self.positions[i];
+                (d.periodic[0] || (p.x - d.min.x > margin && d.max.x - p.x > margin))
+                    && (d.periodic[1] || (p.y - d.min.y > margin && d.max.y - p.y > margin))
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn number_density_is_the_reference_everywhere_on_a_periodic_lattice() {
+    let l = lattice(20, 12, 0.05, [true, true]);
+    let mut n = vec![0.0; l.positions.len()];
+    l.ops().number_density(&mut n);
+    for (i, &v) in n.iter().enumerate() {
+        // Exact lattice sum: only round-off separates the two.
+        assert!((v - l.constants.number_density).abs() < 1e-12, "particle {i}: {v}");
+    }
+}
+
+#[test]
+fn laplacian_of_r_squared_is_2d_on_the_lattice() {
+    // On the lattice, sum (|r_j|^2 - |r_i|^2) w = sum |r_ij|^2 w = n0 lambda by symmetry, so Eq. 6 with the
+    // lattice lambda gives exactly 2d = 4.
+    let l = lattice(24, 24, 0.1, [false, false]);
+    let field: Vec<f64> = l.positions.iter().map(|p| p.length_squared()).collect();
+    let mut lap = vec![0.0; field.len()];
+    l.ops().laplacian(&field, &mut lap);
+    for i in l.interior(3.2 * 0.1) {
+        assert!((lap[i] - 4.0).abs() < 1e-9, "particle {i}: {}", lap[i]);
+    }
+}
+
+#[test]
+fn gradient_of_a_linear_field_is_exact() {
+    // sum r_ij (x) r_ij w / r^2 = (n0/d) I on a square lattice, so Eq. 5 reproduces a linear field exactly.
+    let l = lattice(24, 24, 0.1, [false, false]);
+    let a = DVec2::new(2.5, -1.25);
+    let field: Vec<f64> = l.positions.iter().map(|p| a.dot(*p) + 7.0).collect();
+    let mut g = vec![DVec2::ZERO; field.len()];
+    l.ops().gradient(&field, &mut g);
+    for i in l.interior(2.2 * 0.1) {
+        assert!((g[i] - a).length() < 1e-10, "particle {i}: {:?}", g[i]);
+    }
+    let velocity: Vec<DVec2> = l.positions.iter().map(|p| DVec2::new(3.0 * p.x, -0.5 * p.y)).collect();
+    let mut div = vec![0.0; velocity.len()];
+    l.ops().divergence(&velocity, &mut div);
+    for i in l.interior(2.2 * 0.1) {
+        assert!((div[i] - 2.5).abs() < 1e-10, "particle {i}: {}", div[i]);
+    }
+}
+
+#[test]
+fn periodic_laplacian_of_a_sine_wave_converges() {
+    // -k^2 sin(k y): the lattice Laplacian's error is O((k l0)^2); at k l0 = 2 pi / 40 a relative error below
+    // 2 % (the measured value is about 0.3 %) shows the seam rows are treated like every other row.
+    let n = 40;
+    let l0 = 1.0 / n as f64;
+    let l = lattice(n, n, l0, [true, true]);
+    let k = 2.0 * std::f64::consts::PI;
+    let field: Vec<f64> = l.positions.iter().map(|p| (k * p.y).sin()).collect();
+    let mut lap = vec![0.0; field.len()];
+    l.ops().laplacian(&field, &mut lap);
+    let mut worst: f64 = 0.0;
+    for (i, p) in l.positions.iter().enumerate() {
+        let exact = -k * k * (k * p.y).sin();
+        worst = worst.max((lap[i] - exact).abs() / (k * k));
+    }
+    assert!(worst < 0.02, "relative error {worst}");
+}
+
+#[test]
+fn minimum_pressure_gradient_of_a_linear_pressure_points_up_the_slope() {
+    let l = lattice(24, 24, 0.1, [false, false]);
+    let slope = DVec2::new(0.0, -9810.0);
+    let p: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + 1e5).collect();
+    let mut min = vec![0.0; p.len()];
+    l.ops().minimum_pressure(&p, &mut min);
+    let mut g = vec![DVec2::ZERO; p.len()];
+    l.ops().pressure_gradient(&p, &min, GradientForm::Difference, &mut g);
+    for i in l.interior(2.2 * 0.1) {
+        assert!((g[i] - slope).length() < 1e-6 * slope.length());
+    }
+    l.ops().pressure_gradient(&p, &min, GradientForm::MinimumPressure, &mut g);
+    // The minimum form adds a repulsive, isotropic part that cancels on the full lattice, so in the
+    // interior it equals the plain difference form.
+    for i in l.interior(2.2 * 0.1) {
+        assert!((g[i] - slope).length() < 1e-6 * slope.length(), "{:?}", g[i]);
+    }
+}
+
+#[test]
+fn wall_models_mirror_as_documented() {
+    let normal = DVec2::Y;
+    let fluid = DVec2::new(2.0, 0.5);
+    // Fluid particle 0.5 above the surface, wall particle 0.5 below: displacement -1.0 along y.
+    let disp = DVec2::new(0.0, -1.0);
+    assert_eq!(boundary_velocity(WallModel::NoSlip, fluid, DVec2::ZERO, disp, normal, 0.5), DVec2::ZERO);
+    let mirrored =
+        boundary_velocity(WallModel::NoSlipMirror { beta_max: 1.5 }, fluid, DVec2::ZERO, disp, normal, 0.5);
+    // beta = 1 + 0.5/0.5 = 2, capped at 1.5: u_eff = u - 1.5 u = -0.5 u.
+    assert!((mirrored - (-0.5) * fluid).length() < 1e-14);
+    let slip = boundary_velocity(WallModel::FreeSlip, fluid, DVec2::ZERO, disp, normal, 0.5);
+    assert!((slip - DVec2::new(2.0, -0.5)).length() < 1e-14);
+}

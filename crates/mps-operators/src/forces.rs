@@ -1,0 +1,134 @@
+//! Pair terms that act between particles: the collision safety net and the reaction of the fluid on bodies.
+
+use crate::fields::{Boundary, GradientForm, Operators, pair_pressure};
+use glam::DVec2;
+use mps_core::{ParticleKind, weight};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Collision safety net (Koshizuka-lab `mps.c`, PolyMPS `checkParticleCollisions`): a pair closer than
+/// `distance_ratio * l0` that is still approaching exchanges an inelastic impulse along the line of centres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollisionModel {
+    /// Pairs closer than this many spacings collide. Default 0.5 (`mps.c`); PolyMPS uses 0.85.
+    pub distance_ratio: f64,
+    /// Coefficient of restitution. Default 0.2.
+    pub restitution: f64,
+}
+
+impl Default for CollisionModel {
+    fn default() -> Self {
+        Self { distance_ratio: 0.5, restitution: 0.2 }
+    }
+}
+
+impl CollisionModel {
+    /// Velocity changes of fluid particles (Jacobi-style: every pair sees the velocities before the
+    /// collision). Boundary neighbours act as rigid mirrors (the impulse on the fluid particle is doubled,
+    /// as in PolyMPS). Returns the changes in `delta_velocity`; the number of colliding pairs is returned.
+    pub fn velocity_changes(
+        &self,
+        ops: &Operators<'_>,
+        velocity: &[DVec2],
+        delta_velocity: &mut [DVec2],
+    ) -> usize {
+        let limit = self.distance_ratio * ops.constants.spacing;
+        let e = self.restitution;
+        delta_velocity
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, du)| {
+                *du = DVec2::ZERO;
+                if ops.kinds[i] != ParticleKind::Fluid {
+                    return 0;
+                }
+                let mut pairs = 0;
+                for nb in ops.neighbours.neighbours(i, ops.positions, limit) {
+                    let unit = nb.displacement / nb.distance;
+                    let approach = (velocity[i] - velocity[nb.j]).dot(unit);
+                    if approach > 0.0 {
+                        // Equal masses: the reduced mass is m/2; a rigid boundary has infinite mass.
+                        let share = if ops.kinds[nb.j] == ParticleKind::Fluid { 0.5 } else { 1.0 };
+                        *du -= (1.0 + e) * share * approach * unit;
+                        pairs += 1;
+                    }
+                }
+                pairs
+            })
+            .sum()
+    }
+}
+
+/// Force per unit span on one body (N/m), split into the pressure and viscous parts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BodyForce {
+    /// Pressure part.
+    pub pressure: DVec2,
+    /// Viscous part.
+    pub viscous: DVec2,
+}
+
+impl BodyForce {
+    /// Total force.
+    pub fn total(&self) -> DVec2 {
+        self.pressure + self.viscous
+    }
+}
+
+impl std::ops::Add for BodyForce {
+    type Output = BodyForce;
+    fn add(self, o: BodyForce) -> BodyForce {
+        BodyForce { pressure: self.pressure + o.pressure, viscous: self.viscous + o.viscous }
+    }
+}
+
+impl Operators<'_> {
+    /// Force of the fluid on body `body_id` as the reaction of the pair terms the fluid actually feels
+    /// (momentum consistent: what the body pushes into the fluid it receives back):
+    /// `F = -sum_{i fluid} m_i sum_{j in body} (a^p_{i<-j} + a^nu_{i<-j})` with `m_i = rho l0^2`,
+    /// `a^p_{i<-j} = -(1/rho)(d/n0) pair(P) r_ij w / r^2` (the same pair form as the motion) and
+    /// `a^nu_{i<-j} = nu (2d/(n0 lambda)) (u_j,eff - u_i) w`. Summed in a fixed order (deterministic).
+    #[allow(clippy::too_many_arguments)]
+    pub fn body_force(
+        &self,
+        body_id: u32,
+        pressure: &[f64],
+        minimum: &[f64],
+        form: GradientForm,
+        velocity: &[DVec2],
+        boundary: &Boundary<'_>,
+        density: f64,
+        viscosity: f64,
+    ) -> BodyForce {
+        let c = self.constants;
+        let mass = density * c.spacing * c.spacing;
+        let re_g = c.gradient_radius;
+        let re_l = c.laplacian_radius;
+        let grad = c.gradient_coefficient();
+        let lap = c.laplacian_coefficient();
+        mps_core::deterministic_sum(self.positions.len(), |i| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                return BodyForce::default();
+            }
+            let mut f = BodyForce::default();
+            for nb in self.neighbours.neighbours(i, self.positions, re_g.max(re_l)) {
+                if self.kinds[nb.j] == ParticleKind::Fluid || boundary.body[nb.j] != body_id {
+                    continue;
+                }
+                if nb.distance < re_g && self.kinds[nb.j].has_pressure() {
+                    let pair = pair_pressure(form, pressure[i], pressure[nb.j], minimum[i]);
+                    // -m_i a^p = m_i (1/rho) grad pair r w / r^2
+                    f.pressure +=
+                        (mass / density) * grad * pair * nb.displacement * weight(nb.distance, re_g)
+                            / (nb.distance * nb.distance);
+                }
+                if nb.distance < re_l && viscosity > 0.0 {
+                    let uj = boundary.velocity_seen_by(nb.j, velocity[i], velocity[nb.j], nb.displacement);
+                    f.viscous -= mass * viscosity * lap * (uj - velocity[i]) * weight(nb.distance, re_l);
+                }
+            }
+            f
+        })
+    }
+}
