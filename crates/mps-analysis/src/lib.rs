@@ -1,1 +1,38 @@
-//! Force-signal analysis: zero-phase filtering, transient removal, Strouhal number from the lift spectrum. (under construction)
+//! Analysis of force time series from the flow past a cylinder: zero-phase filtering, transient removal,
+//! force statistics and the shedding frequency / Strouhal number from the lift.
+//!
+//! What it is for: turning the drag and lift coefficients that a run writes out into the numbers that are
+//! compared with experiments (mean drag, lift rms and amplitude, Strouhal number `St = f D / U`). It has no
+//! dependency on the other workspace crates and works on any sampled signal.
+//!
+//! What it is not for: it runs no simulation and reads or writes no files; the caller passes slices of
+//! times and values.
+//!
+//! What it implements:
+//! - [`resample_uniform`]: linear interpolation onto a uniform grid with the median sample interval
+//!   (the solver's time step may be adaptive);
+//! - [`lowpass_zero_phase`]: 4th-order Butterworth low-pass (two biquads, bilinear transform with
+//!   pre-warping) run forward and backward with odd-reflection padding, which removes the MPS method's
+//!   spurious high-frequency pressure oscillation without shifting the signal (seed paper, Fig. 8);
+//!   [`moving_average_centred`] as a cruder alternative;
+//! - [`after_time`]: removal of the start-up transient;
+//! - [`shedding`]: shedding frequency from the peak of the Hann-windowed, zero-padded lift spectrum with
+//!   parabolic interpolation, cross-checked by upward zero crossings; a steady wake is a result
+//!   ([`Shedding::Steady`]), too few cycles an error;
+//! - [`mean`], [`std_dev`], [`rms_about_mean`] and [`force_statistics`] (mean drag, drag standard deviation,
+//!   lift rms and lift amplitude; for a sinusoid the amplitude is `sqrt(2)` times the rms).
+//!
+//! All functions validate their input (empty, mismatched lengths, NaN, non-increasing times) and return
+//! an [`AnalysisError`] whose message says what is wrong and what to do; none panics on bad input.
+
+mod error;
+mod filter;
+mod series;
+mod shedding;
+mod stats;
+
+pub use error::AnalysisError;
+pub use filter::{lowpass_zero_phase, moving_average_centred};
+pub use series::{after_time, resample_uniform};
+pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};
+pub use stats::{ForceStatistics, force_statistics, mean, rms_about_mean, std_dev};

@@ -178,10 +178,7 @@ mod tests {
         let mut times: Vec<f64> = (0..10).map(|i| i as f64 * 1e-9).collect();
         times.push(1e6);
         let values = vec![0.0; times.len()];
-        assert!(matches!(
-            resample_uniform(&times, &values),
-            Err(AnalysisError::IrregularSampling { .. })
-        ));
+        assert!(matches!(resample_uniform(&times, &values), Err(AnalysisError::IrregularSampling { .. })));
     }
 
     #[test]

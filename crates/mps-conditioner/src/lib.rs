@@ -29,6 +29,8 @@
 //! - Stability of the explicit damping: `a0 dt <= 0.5` ([`FlowConditioner::check_time_step`]).
 //! - Section 3.3: `du_x/dt = a` for `t < T`, `T = 1.5 U / a` by default, `u_x <= U` ([`WarmUp`]).
 
+#![warn(missing_docs)]
+
 mod conditioner;
 mod error;
 mod profile;

@@ -1,1 +1,57 @@
-//! Fluid lattices, three-layer channel walls and body particles (circle, polygon, signed distance). (under construction)
+//! Initial particle sets for the MPS solver: fluid lattices, three-layer walls and bodies.
+//!
+//! What it is for: generating the particles a run starts from, with their [`Domain`](mps_core::Domain):
+//! a periodic box of fluid ([`periodic_box`]), a channel periodic in x with walls top and bottom
+//! ([`channel`]), an open-top tank ([`tank`]), bodies of any shape cut into the fluid ([`add_body`]) and
+//! the cylinder tunnels of the seed paper ([`tunnel`], [`TunnelSpec::paper`], [`TunnelSpec::open`]).
+//! What it is not for: physics (no operators, no pressure), the time loop, or reading and writing files
+//! (the specs and [`Shape`] derive serde so that the driver can read them from scene files).
+//!
+//! Parts of the seed paper (Bellezi et al., "Flow conditioning modeling and application to particle
+//! method") implemented here:
+//! - Section 2, the rigid-wall model of Koshizuka et al.: a first layer of wall particles (kind `Wall`,
+//!   pressure unknowns) and two layers of dummy particles (kind `Dummy`) behind it, so that the wall
+//!   layer has a full number-density neighbourhood (`re = 2.1 l0`) and the first fluid row a full
+//!   Laplacian one (`re = 3.1 l0`).
+//! - Section 4, the geometry of the cylinder case: a circular cylinder of `D = 1 m` in a closed channel.
+//!   Figure 6 is missing; [`TunnelSpec::paper`] infers the channel from the particle counts of Table 1
+//!   and reproduces them within 0.25 % at the three resolutions.
+//!
+//! # Conventions
+//! - Lattice: particle `(i, j)` at `((i + 0.5) l0, (j + 0.5) l0)` ([`LATTICE_ORIGIN`] is the origin); a
+//!   periodic length is exactly `nx l0`, so the lattice continues at spacing `l0` across the seam.
+//! - A wall surface lies half a spacing beyond the last fluid row: the wall row at `0.5 l0` behind it,
+//!   the dummy rows at `1.5 l0` and `2.5 l0`; walls span the same columns as the fluid.
+//! - Every boundary particle carries its body id, the unit outward normal of the nearest surface point
+//!   (pointing into the fluid) and its depth below the surface (m); fluid has [`mps_core::NO_BODY`], a
+//!   zero normal and depth 0. Walls have the ids of [`ids`].
+//! - Domain: periodic axes span exactly the lattice period; other axes span the outermost dummy layer
+//!   (plus headroom above an open tank).
+//! - All lengths are in metres, velocities in m/s.
+
+mod body;
+mod build;
+mod error;
+mod shape;
+
+pub use body::{BodyConstruction, BodyInfo, DEFAULT_RING_CLEARANCE, add_body};
+pub use build::{
+    ChannelSpec, Geometry, KindCounts, LATTICE_ORIGIN, MIN_PERIODIC_CELLS, TankSpec, TunnelSpec, channel,
+    counts, lattice_point, periodic_box, set_body_velocity, tank, tunnel,
+};
+pub use error::GeometryError;
+pub use shape::{Circle, Polygon, Shape, SignedDistance, SurfaceSamples};
+
+/// Body ids of the walls and the first free id for bodies.
+pub mod ids {
+    /// Bottom wall of a channel or tank (surface `y = 0`).
+    pub const BOTTOM_WALL: u32 = 0;
+    /// Top wall of a channel (surface `y = H`).
+    pub const TOP_WALL: u32 = 1;
+    /// Left wall of a tank (surface `x = 0`).
+    pub const LEFT_WALL: u32 = 2;
+    /// Right wall of a tank (surface `x = W`).
+    pub const RIGHT_WALL: u32 = 3;
+    /// Id of the first body; further bodies take `FIRST_BODY + 1`, `FIRST_BODY + 2`, ...
+    pub const FIRST_BODY: u32 = 4;
+}

@@ -1,0 +1,237 @@
+//! Preconditioned conjugate gradient on a CSR matrix.
+
+use crate::PressureError;
+use crate::system::project_out_mean;
+use mps_core::deterministic_sum;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sprs::CsMat;
+
+/// Preconditioner of the conjugate-gradient solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Preconditioner {
+    /// No preconditioning (plain CG); for comparison only.
+    None,
+    /// Diagonal scaling. Robust and fully parallel.
+    Jacobi,
+    /// Diagonal-based incomplete Cholesky (DIC, Meijerink & van der Vorst 1977 as used by OpenFOAM):
+    /// `M = (D + L) D^-1 (D + L^T)` with `D` chosen so that the diagonal of `M` equals that of `A`. Same
+    /// sparsity as the matrix, factorised in one serial sweep; the triangular solves are serial.
+    #[default]
+    IncompleteCholesky,
+}
+
+/// Settings of the pressure solve.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// Convergence when `||b - A x|| <= tolerance * ||b||`. Default 1e-8.
+    pub tolerance: f64,
+    /// Iteration cap; reaching it is reported as a non-converged step. Default 2000.
+    pub max_iterations: usize,
+    /// Preconditioner. Default [`Preconditioner::IncompleteCholesky`].
+    pub preconditioner: Preconditioner,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self { tolerance: 1e-8, max_iterations: 2000, preconditioner: Preconditioner::default() }
+    }
+}
+
+/// Outcome of one solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveReport {
+    /// Iterations used.
+    pub iterations: usize,
+    /// Final relative residual `||b - A x|| / ||b||` (0 when `b = 0`).
+    pub relative_residual: f64,
+    /// Whether the tolerance was met.
+    pub converged: bool,
+}
+
+/// Work vectors of the solver, reused between solves.
+#[derive(Default)]
+pub(crate) struct Pcg {
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    inverse_diagonal: Vec<f64>,
+    /// Position of the diagonal entry in each CSR row (for DIC).
+    diagonal_position: Vec<usize>,
+}
+
+/// `y = A x` in parallel over rows.
+pub(crate) fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
+    let indptr = a.indptr();
+    let indptr = indptr.raw_storage();
+    let indices = a.indices();
+    let data = a.data();
+    y.par_iter_mut().enumerate().with_min_len(1024).for_each(|(r, yr)| {
+        let mut s = 0.0;
+        for k in indptr[r]..indptr[r + 1] {
+            s += data[k] * x[indices[k]];
+        }
+        *yr = s;
+    });
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    deterministic_sum(a.len(), |i| a[i] * b[i])
+}
+
+impl Pcg {
+    fn setup_preconditioner(&mut self, a: &CsMat<f64>, kind: Preconditioner) {
+        let n = a.rows();
+        let indptr = a.indptr();
+        let indptr = indptr.raw_storage();
+        let indices = a.indices();
+        let data = a.data();
+        self.diagonal_position.clear();
+        self.diagonal_position.extend((0..n).map(|r| {
+            (indptr[r]..indptr[r + 1]).find(|&k| indices[k] == r).expect("every row has its diagonal")
+        }));
+        self.inverse_diagonal.clear();
+        match kind {
+            Preconditioner::None => self.inverse_diagonal.resize(n, 1.0),
+            Preconditioner::Jacobi => {
+                self.inverse_diagonal.extend(self.diagonal_position.iter().map(|&k| 1.0 / data[k]));
+            }
+            Preconditioner::IncompleteCholesky => {
+                // d_r = a_rr - sum_{k<r} a_rk^2 / d_k, stored as 1/d_r.
+                self.inverse_diagonal.resize(n, 0.0);
+                let mut d = vec![0.0; 0];
+                std::mem::swap(&mut d, &mut self.q);
+                d.clear();
+                d.extend(self.diagonal_position.iter().map(|&k| data[k]));
+                for r in 0..n {
+                    let dr = d[r];
+                    let inv = 1.0 / dr;
+                    self.inverse_diagonal[r] = inv;
+                    // Update the later rows this row couples to (upper part of row r = lower part of theirs).
+                    for k in self.diagonal_position[r] + 1..indptr[r + 1] {
+                        let c = indices[k];
+                        d[c] -= data[k] * data[k] * inv;
+                    }
+                }
+                // A non-positive pivot means the factorisation broke down; fall back to Jacobi there.
+                for r in 0..n {
+                    if !(self.inverse_diagonal[r] > 0.0 && self.inverse_diagonal[r].is_finite()) {
+                        self.inverse_diagonal[r] = 1.0 / data[self.diagonal_position[r]];
+                    }
+                }
+                std::mem::swap(&mut d, &mut self.q);
+            }
+        }
+    }
+
+    /// `z = M^-1 r`.
+    fn precondition(&mut self, a: &CsMat<f64>, kind: Preconditioner) {
+        let n = a.rows();
+        match kind {
+            Preconditioner::None | Preconditioner::Jacobi => {
+                let inv = &self.inverse_diagonal;
+                self.z
+                    .par_iter_mut()
+                    .zip(self.r.par_iter())
+                    .enumerate()
+                    .for_each(|(i, (z, r))| *z = r * inv[i]);
+            }
+            Preconditioner::IncompleteCholesky => {
+                let indptr = a.indptr();
+                let indptr = indptr.raw_storage();
+                let indices = a.indices();
+                let data = a.data();
+                let inv = &self.inverse_diagonal;
+                let z = &mut self.z;
+                // Forward: (D + L) y = r, where the lower part of row r holds L.
+                for row in 0..n {
+                    let mut s = self.r[row];
+                    for k in indptr[row]..self.diagonal_position[row] {
+                        s -= data[k] * z[indices[k]];
+                    }
+                    z[row] = s * inv[row];
+                }
+                // Backward: (I + D^-1 L^T) z = y.
+                for row in (0..n).rev() {
+                    let mut s = 0.0;
+                    for k in self.diagonal_position[row] + 1..indptr[row + 1] {
+                        s += data[k] * z[indices[k]];
+                    }
+                    z[row] -= s * inv[row];
+                }
+            }
+        }
+    }
+
+    pub(crate) fn solve(
+        &mut self,
+        a: &CsMat<f64>,
+        b: &[f64],
+        x: &mut [f64],
+        singular: bool,
+        settings: &SolverSettings,
+    ) -> Result<SolveReport, PressureError> {
+        let n = b.len();
+        for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        let b_norm = dot(b, b).sqrt();
+        if n == 0 || b_norm == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            return Ok(SolveReport { iterations: 0, relative_residual: 0.0, converged: true });
+        }
+        self.setup_preconditioner(a, settings.preconditioner);
+        // r = b - A x
+        spmv(a, x, &mut self.q);
+        self.r.par_iter_mut().enumerate().for_each(|(i, r)| *r = b[i] - self.q[i]);
+        if singular {
+            project_out_mean(&mut self.r);
+        }
+        let mut residual = dot(&self.r, &self.r).sqrt() / b_norm;
+        if residual <= settings.tolerance {
+            return Ok(SolveReport { iterations: 0, relative_residual: residual, converged: true });
+        }
+        self.precondition(a, settings.preconditioner);
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot(&self.r, &self.z);
+        for iteration in 1..=settings.max_iterations {
+            spmv(a, &self.p, &mut self.q);
+            let pq = dot(&self.p, &self.q);
+            let alpha = rz / pq;
+            if !alpha.is_finite() {
+                return Err(PressureError::Diverged { iteration, residual });
+            }
+            x.par_iter_mut().zip(self.p.par_iter()).for_each(|(x, p)| *x += alpha * p);
+            self.r.par_iter_mut().zip(self.q.par_iter()).for_each(|(r, q)| *r -= alpha * q);
+            if singular {
+                project_out_mean(&mut self.r);
+            }
+            residual = dot(&self.r, &self.r).sqrt() / b_norm;
+            if !residual.is_finite() {
+                return Err(PressureError::Diverged { iteration, residual });
+            }
+            if residual <= settings.tolerance {
+                if singular {
+                    project_out_mean(x);
+                }
+                return Ok(SolveReport {
+                    iterations: iteration,
+                    relative_residual: residual,
+                    converged: true,
+                });
+            }
+            self.precondition(a, settings.preconditioner);
+            let rz_new = dot(&self.r, &self.z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, z)| *p = z + beta * *p);
+        }
+        if singular {
+            project_out_mean(x);
+        }
+        Ok(SolveReport { iterations: settings.max_iterations, relative_residual: residual, converged: false })
+    }
+}

@@ -1,0 +1,308 @@
+//! Assembly of the pressure Poisson equation.
+
+use crate::PressureError;
+use crate::pcg::{Pcg, Preconditioner, SolveReport, SolverSettings};
+use mps_core::{ParticleKind, weight};
+use mps_operators::Operators;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sprs::CsMat;
+
+/// Source term of the pressure Poisson equation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SourceTerm {
+    /// Eq. 8 with a relaxation coefficient `gamma` on the right-hand side (Koshizuka-lab `mps.c` uses 0.2,
+    /// PolyMPS 0.05; below 1 it suppresses pressure oscillation). The seed paper's "pressure smooth
+    /// coefficient 0.075" is most likely this coefficient.
+    Density {
+        /// `gamma`, in (0, 1].
+        relaxation: f64,
+    },
+    /// Tanaka & Masunaga (2010): the divergence of `u*` weighted by `1 - gamma` plus the relaxed density
+    /// term weighted by `gamma` (0.01-0.05 in the literature). The divergence part controls noise; the
+    /// density part stops the long-run drift of the volume.
+    Mixed {
+        /// `gamma`, in [0, 1].
+        relaxation: f64,
+    },
+}
+
+impl Default for SourceTerm {
+    fn default() -> Self {
+        SourceTerm::Density { relaxation: 0.2 }
+    }
+}
+
+/// Per-step inputs of the assembly.
+pub struct PressureInputs<'a> {
+    /// Number density `n*` at the predicted positions, per particle.
+    pub number_density: &'a [f64],
+    /// Divergence of the predicted velocity, per particle (needed by [`SourceTerm::Mixed`] only).
+    pub divergence: Option<&'a [f64]>,
+    /// Dirichlet (`P = 0`, free-surface) flag per particle.
+    pub dirichlet: &'a [bool],
+    /// Fluid density `rho` (kg/m^3).
+    pub density: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Source term.
+    pub source: SourceTerm,
+    /// Artificial compressibility `alpha` (1/Pa) added to the diagonal as `alpha rho / dt^2`; 0 for none.
+    pub compressibility: f64,
+}
+
+/// The assembled system and the solver state, reused from step to step.
+pub struct PressureSystem {
+    row_of: Vec<u32>,
+    particle_of_row: Vec<u32>,
+    matrix: CsMat<f64>,
+    rhs: Vec<f64>,
+    solution: Vec<f64>,
+    singular: bool,
+    pcg: Pcg,
+    settings: SolverSettings,
+    scratch_indptr: Vec<usize>,
+    scratch_indices: Vec<usize>,
+    scratch_data: Vec<f64>,
+}
+
+/// Marks a particle that is not a pressure unknown.
+const NOT_UNKNOWN: u32 = u32::MAX;
+
+impl PressureSystem {
+    /// Empty system with the given solver settings.
+    pub fn new(settings: SolverSettings) -> Self {
+        Self {
+            row_of: Vec::new(),
+            particle_of_row: Vec::new(),
+            matrix: CsMat::zero((0, 0)),
+            rhs: Vec::new(),
+            solution: Vec::new(),
+            singular: false,
+            pcg: Pcg::default(),
+            settings,
+            scratch_indptr: Vec::new(),
+            scratch_indices: Vec::new(),
+            scratch_data: Vec::new(),
+        }
+    }
+
+    /// Solver settings in use.
+    pub fn settings(&self) -> &SolverSettings {
+        &self.settings
+    }
+
+    /// The assembled matrix (rows and columns are the unknowns in [`PressureSystem::unknowns`] order).
+    pub fn matrix(&self) -> &CsMat<f64> {
+        &self.matrix
+    }
+
+    /// Right-hand side of the assembled system (after projection if singular).
+    pub fn rhs(&self) -> &[f64] {
+        &self.rhs
+    }
+
+    /// Particle index of each unknown.
+    pub fn unknowns(&self) -> &[u32] {
+        &self.particle_of_row
+    }
+
+    /// Whether the assembled system has the constant null space (no Dirichlet row, no compressibility).
+    pub fn is_singular(&self) -> bool {
+        self.singular
+    }
+
+    /// Assembles the system for the current positions. Returns an error if a source is not finite.
+    pub fn assemble(
+        &mut self,
+        ops: &Operators<'_>,
+        inputs: &PressureInputs<'_>,
+    ) -> Result<(), PressureError> {
+        let n = ops.positions.len();
+        let kinds = ops.kinds;
+        // Unknown numbering in particle order: deterministic and cache-friendly after cell reordering.
+        self.row_of.clear();
+        self.row_of.resize(n, NOT_UNKNOWN);
+        self.particle_of_row.clear();
+        for i in 0..n {
+            if kinds[i].has_pressure() && !inputs.dirichlet[i] {
+                self.row_of[i] = self.particle_of_row.len() as u32;
+                self.particle_of_row.push(i as u32);
+            }
+        }
+        let rows = self.particle_of_row.len();
+        let has_dirichlet = (0..n).any(|i| kinds[i].has_pressure() && inputs.dirichlet[i]);
+        self.singular = !has_dirichlet && inputs.compressibility == 0.0;
+
+        let c = ops.constants;
+        let re = c.laplacian_radius;
+        let coefficient = c.laplacian_coefficient();
+        let diagonal_shift = inputs.compressibility * inputs.density / (inputs.dt * inputs.dt);
+
+        // Row lengths, then the CSR arrays filled in parallel into disjoint row ranges.
+        let (mut indptr, mut indices, mut data) = {
+            let old = std::mem::replace(&mut self.matrix, CsMat::zero((0, 0)));
+            if old.rows() > 0 {
+                let (ip, ix, d) = old.into_raw_storage();
+                (ip, ix, d)
+            } else {
+                (
+                    std::mem::take(&mut self.scratch_indptr),
+                    std::mem::take(&mut self.scratch_indices),
+                    std::mem::take(&mut self.scratch_data),
+                )
+            }
+        };
+        indptr.clear();
+        indptr.resize(rows + 1, 0);
+        let row_of = &self.row_of;
+        let particle_of_row = &self.particle_of_row;
+        indptr[1..].par_iter_mut().enumerate().for_each(|(r, len)| {
+            let i = particle_of_row[r] as usize;
+            // One entry per unknown neighbour plus the diagonal.
+            *len = 1 + ops
+                .neighbours
+                .neighbours(i, ops.positions, re)
+                .filter(|nb| row_of[nb.j] != NOT_UNKNOWN)
+                .count();
+        });
+        for r in 0..rows {
+            indptr[r + 1] += indptr[r];
+        }
+        let nnz = indptr[rows];
+        indices.clear();
+        indices.resize(nnz, 0);
+        data.clear();
+        data.resize(nnz, 0.0);
+        {
+            let mut index_rows = split_rows(&mut indices, &indptr);
+            let mut data_rows = split_rows(&mut data, &indptr);
+            index_rows.par_iter_mut().zip(data_rows.par_iter_mut()).enumerate().for_each(
+                |(r, (cols, vals))| {
+                    let i = particle_of_row[r] as usize;
+                    let mut diagonal = diagonal_shift;
+                    let mut k = 0;
+                    let mut diagonal_slot = usize::MAX;
+                    for nb in ops.neighbours.neighbours(i, ops.positions, re) {
+                        if !kinds[nb.j].has_pressure() {
+                            continue;
+                        }
+                        let a = coefficient * weight(nb.distance, re);
+                        diagonal += a;
+                        let col = row_of[nb.j];
+                        if col != NOT_UNKNOWN {
+                            if diagonal_slot == usize::MAX && col as usize > r {
+                                diagonal_slot = k;
+                                k += 1;
+                            }
+                            cols[k] = col as usize;
+                            vals[k] = -a;
+                            k += 1;
+                        }
+                    }
+                    if diagonal_slot == usize::MAX {
+                        diagonal_slot = k;
+                    }
+                    cols[diagonal_slot] = r;
+                    vals[diagonal_slot] = diagonal;
+                    // Neighbour rows are sorted by particle index and unknowns are numbered in particle
+                    // order, so columns are already increasing except where the diagonal was slotted in.
+                    debug_assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r} not sorted");
+                },
+            );
+        }
+        self.matrix = CsMat::new((rows, rows), indptr, indices, data);
+
+        // Right-hand side.
+        let n0 = c.number_density;
+        let rho = inputs.density;
+        let dt = inputs.dt;
+        self.rhs.clear();
+        self.rhs.resize(rows, 0.0);
+        let density_part =
+            |i: usize, gamma: f64| gamma * rho / (dt * dt) * (inputs.number_density[i] - n0) / n0;
+        match inputs.source {
+            SourceTerm::Density { relaxation } => {
+                self.rhs.par_iter_mut().enumerate().for_each(|(r, b)| {
+                    *b = density_part(particle_of_row[r] as usize, relaxation);
+                });
+            }
+            SourceTerm::Mixed { relaxation } => {
+                let div = inputs.divergence.expect("the mixed source needs the velocity divergence");
+                self.rhs.par_iter_mut().enumerate().for_each(|(r, b)| {
+                    let i = particle_of_row[r] as usize;
+                    *b = -(1.0 - relaxation) * rho / dt * div[i] + density_part(i, relaxation);
+                });
+            }
+        }
+        if let Some(r) = self.rhs.iter().position(|b| !b.is_finite()) {
+            return Err(PressureError::NonFiniteSource {
+                particle: particle_of_row[r] as usize,
+                value: self.rhs[r],
+            });
+        }
+        if self.singular {
+            project_out_mean(&mut self.rhs);
+        }
+        Ok(())
+    }
+
+    /// Solves the assembled system, warm-started from `pressure` (per particle), and writes the result back
+    /// into `pressure` (Dirichlet particles get 0, dummies are left untouched).
+    pub fn solve(
+        &mut self,
+        pressure: &mut [f64],
+        dirichlet: &[bool],
+        kinds: &[ParticleKind],
+    ) -> Result<SolveReport, PressureError> {
+        let rows = self.particle_of_row.len();
+        self.solution.clear();
+        self.solution.extend(self.particle_of_row.iter().map(|&i| pressure[i as usize]));
+        if self.singular {
+            project_out_mean(&mut self.solution);
+        }
+        debug_assert_eq!(self.solution.len(), rows);
+        let report =
+            self.pcg.solve(&self.matrix, &self.rhs, &mut self.solution, self.singular, &self.settings)?;
+        for (r, &i) in self.particle_of_row.iter().enumerate() {
+            pressure[i as usize] = self.solution[r];
+        }
+        for i in 0..pressure.len() {
+            if kinds[i].has_pressure() && dirichlet[i] {
+                pressure[i] = 0.0;
+            }
+        }
+        Ok(report)
+    }
+
+    /// Matrix-vector product with the assembled matrix (for tests and diagnostics).
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        crate::pcg::spmv(&self.matrix, x, y);
+    }
+
+    /// Changes the preconditioner used by later solves.
+    pub fn set_preconditioner(&mut self, preconditioner: Preconditioner) {
+        self.settings.preconditioner = preconditioner;
+    }
+}
+
+/// Splits `values` into the row slices delimited by `indptr`.
+fn split_rows<'a, T>(mut values: &'a mut [T], indptr: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(indptr.len().saturating_sub(1));
+    for w in indptr.windows(2) {
+        let (row, rest) = values.split_at_mut(w[1] - w[0]);
+        out.push(row);
+        values = rest;
+    }
+    out
+}
+
+/// Removes the mean of `v` (the component along the constant null vector).
+pub(crate) fn project_out_mean(v: &mut [f64]) {
+    if v.is_empty() {
+        return;
+    }
+    let n = v.len();
+    let mean = mps_core::deterministic_sum(n, |i| v[i]) / n as f64;
+    v.par_iter_mut().for_each(|x| *x -= mean);
+}

@@ -1,0 +1,191 @@
+//! PCG against a dense direct solve on small systems.
+
+use super::*;
+use glam::DVec2;
+use mps_core::{Domain, KernelRadii, ParticleKind, ReferenceConstants};
+use mps_neighbours::NeighbourList;
+use mps_operators::Operators;
+
+struct Case {
+    positions: Vec<DVec2>,
+    kinds: Vec<ParticleKind>,
+    list: NeighbourList,
+    constants: ReferenceConstants,
+    number_density: Vec<f64>,
+}
+
+/// A perturbed lattice (deterministic perturbation) so that the source is not trivially zero.
+fn case(nx: usize, ny: usize, periodic: [bool; 2]) -> Case {
+    let l0 = 0.1;
+    let domain = Domain::new(DVec2::ZERO, DVec2::new(nx as f64 * l0, ny as f64 * l0), periodic).unwrap();
+    let mut positions = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = (i * 31 + j * 17) as f64;
+            let jitter = 0.08 * l0 * DVec2::new((k * 1.3).sin(), (k * 0.7).cos());
+            positions.push(domain.wrap(DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0) + jitter));
+        }
+    }
+    let constants = ReferenceConstants::from_lattice(l0, KernelRadii::default());
+    let mut list = NeighbourList::new(domain, constants.max_radius(), 0.0).unwrap();
+    list.build(&positions).unwrap();
+    let kinds = vec![ParticleKind::Fluid; positions.len()];
+    let mut number_density = vec![0.0; positions.len()];
+    Operators::new(&positions, &kinds, &list, &constants).number_density(&mut number_density);
+    Case { positions, kinds, list, constants, number_density }
+}
+
+/// Dense Gaussian elimination with partial pivoting.
+fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs())).unwrap();
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x
+}
+
+fn dense(system: &PressureSystem) -> Vec<Vec<f64>> {
+    let m = system.matrix();
+    let mut a = vec![vec![0.0; m.cols()]; m.rows()];
+    for (v, (r, c)) in m.iter() {
+        a[r][c] = *v;
+    }
+    a
+}
+
+fn solve_case(
+    c: &Case,
+    dirichlet: &[bool],
+    preconditioner: Preconditioner,
+    compressibility: f64,
+) -> (PressureSystem, Vec<f64>) {
+    let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
+    let settings = SolverSettings { tolerance: 1e-12, max_iterations: 5000, preconditioner };
+    let mut system = PressureSystem::new(settings);
+    let inputs = PressureInputs {
+        number_density: &c.number_density,
+        divergence: None,
+        dirichlet,
+        density: 1000.0,
+        dt: 1e-3,
+        source: SourceTerm::Density { relaxation: 0.2 },
+        compressibility,
+    };
+    system.assemble(&ops, &inputs).unwrap();
+    let mut pressure = vec![0.0; c.positions.len()];
+    let report = system.solve(&mut pressure, dirichlet, &c.kinds).unwrap();
+    assert!(report.converged, "{report:?}");
+    (system, pressure)
+}
+
+#[test]
+fn matrix_is_symmetric_with_sorted_rows() {
+    let c = case(10, 10, [true, true]);
+    let (system, _) = solve_case(&c, &vec![false; 100], Preconditioner::Jacobi, 0.0);
+    let a = dense(&system);
+    for r in 0..a.len() {
+        for k in 0..a.len() {
+            assert!((a[r][k] - a[k][r]).abs() < 1e-9 * a[r][r].abs(), "asymmetric at {r},{k}");
+        }
+        // Row sums vanish: the constant is in the null space of the periodic system.
+        let s: f64 = a[r].iter().sum();
+        assert!(s.abs() < 1e-9 * a[r][r], "row {r} sums to {s}");
+    }
+}
+
+#[test]
+fn pcg_matches_a_dense_solve_with_dirichlet_rows() {
+    let c = case(12, 10, [true, false]);
+    // Top row is a free surface.
+    let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > 0.9).collect();
+    for pre in [Preconditioner::None, Preconditioner::Jacobi, Preconditioner::IncompleteCholesky] {
+        let (system, pressure) = solve_case(&c, &dirichlet, pre, 0.0);
+        assert!(!system.is_singular());
+        let x = dense_solve(dense(&system), system.rhs().to_vec());
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (r, &i) in system.unknowns().iter().enumerate() {
+            // Tolerance 1e-12 relative residual; the condition number of this 100-row system is ~1e3, so
+            // the solution error is below 1e-8 of its scale.
+            assert!((pressure[i as usize] - x[r]).abs() < 1e-8 * scale, "{pre:?} row {r}");
+        }
+        for (i, &d) in dirichlet.iter().enumerate() {
+            if d {
+                assert_eq!(pressure[i], 0.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn singular_periodic_system_gives_the_zero_mean_solution() {
+    let c = case(10, 10, [true, true]);
+    let dirichlet = vec![false; 100];
+    for pre in [Preconditioner::Jacobi, Preconditioner::IncompleteCholesky] {
+        let (system, pressure) = solve_case(&c, &dirichlet, pre, 0.0);
+        assert!(system.is_singular());
+        // Dense reference: (A + 1 1^T) x = b has, for a mean-free b, exactly the zero-mean solution.
+        let mut a = dense(&system);
+        for row in a.iter_mut() {
+            row.iter_mut().for_each(|v| *v += 1.0);
+        }
+        let x = dense_solve(a, system.rhs().to_vec());
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mean: f64 = pressure.iter().sum::<f64>() / pressure.len() as f64;
+        assert!(mean.abs() < 1e-9 * scale, "mean {mean}");
+        for (r, &i) in system.unknowns().iter().enumerate() {
+            assert!(
+                (pressure[i as usize] - x[r]).abs() < 1e-7 * scale,
+                "{pre:?} row {r}: {} vs {}",
+                pressure[i as usize],
+                x[r]
+            );
+        }
+    }
+}
+
+#[test]
+fn compressibility_makes_the_periodic_system_regular() {
+    let c = case(10, 10, [true, true]);
+    let (system, pressure) = solve_case(&c, &vec![false; 100], Preconditioner::IncompleteCholesky, 1e-6);
+    assert!(!system.is_singular());
+    let x = dense_solve(dense(&system), system.rhs().to_vec());
+    let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (r, &i) in system.unknowns().iter().enumerate() {
+        assert!((pressure[i as usize] - x[r]).abs() < 1e-6 * scale);
+    }
+}
+
+#[test]
+fn non_finite_source_is_reported() {
+    let mut c = case(8, 8, [true, true]);
+    c.number_density[5] = f64::NAN;
+    let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
+    let mut system = PressureSystem::new(SolverSettings::default());
+    let dirichlet = vec![false; 64];
+    let inputs = PressureInputs {
+        number_density: &c.number_density,
+        divergence: None,
+        dirichlet: &dirichlet,
+        density: 1000.0,
+        dt: 1e-3,
+        source: SourceTerm::default(),
+        compressibility: 0.0,
+    };
+    let err = system.assemble(&ops, &inputs).unwrap_err();
+    assert!(matches!(err, PressureError::NonFiniteSource { particle: 5, .. }), "{err}");
+    assert!(err.to_string().contains("particle 5"));
+}
