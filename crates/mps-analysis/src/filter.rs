@@ -9,8 +9,19 @@ use crate::series::{check_finite, check_len, check_positive};
 /// `Q = 1 / (2 cos theta)` for the prototype pole angles `theta = 22.5 deg` and `67.5 deg`.
 const BUTTERWORTH4_Q: [f64; 2] = [0.541_196_100_146_197, 1.306_562_964_876_376_4];
 
-/// Pad length in multiples of the filter's longest time constant.
-const PAD_TIME_CONSTANTS: f64 = 3.0;
+/// Pad length in multiples of the filter's longest time constant. The filter starts from the steady
+/// state of the first padded value, and the start transient must die out inside the pad. Measured on a
+/// 0.5 Hz sine and a ramp (100 Hz sampling, cutoffs 1-2.5 Hz), the largest end error falls from 3.4e-3
+/// (sine) and 1.5e-2 (ramp, 0.02 per sample) at 3 time constants to 3.2e-4 and 5.6e-4 at 6, beyond which
+/// the sine's error stays at its odd-reflection floor of ~3.4e-4.
+const PAD_TIME_CONSTANTS: f64 = 6.0;
+
+/// Samples at each end of a filtered series that the analysis discards, in multiples of the filter's
+/// longest time constant. Odd reflection makes the zero-phase output pass through the end samples
+/// themselves, so an error in an end sample (noise, the MPS oscillation) leaks into the output near the
+/// end. Measured: the response to a unit error in the last sample stays below 1.1e-2 beyond 3 time
+/// constants, 8.3e-4 beyond 6 and 1.3e-4 beyond 8; 6 makes the leak < 1e-3 of the end error.
+const EDGE_TIME_CONSTANTS: f64 = 6.0;
 
 /// One second-order section `H(z) = b0 (1 + 2 z^-1 + z^-2) / (1 + a1 z^-1 + a2 z^-2)`, run in
 /// transposed direct form II.
@@ -59,8 +70,14 @@ impl Biquad {
 /// then backward ("filtfilt"): the phase cancels exactly, so peaks and zero crossings stay where they
 /// are, and the magnitude response is the square of the single pass (`-6 dB` at the cutoff, 8th-order
 /// roll-off). Before filtering, the signal is extended at both ends by odd reflection about the end
-/// values (`2 x[0] - x[i]`), three times the filter's longest time constant long (capped at `len - 1`),
-/// and the filter starts from the steady state of the first padded value, so the ends do not ring.
+/// values (`2 x[0] - x[i]`), six times the filter's longest time constant long (capped at `len - 1`; the
+/// time constant is `0.42 / cutoff_hz` seconds), and the filter starts from the steady state of the first
+/// padded value, so the start transient dies out inside the pad and the ends do not ring.
+///
+/// A property of odd reflection to keep in mind: the output passes through the first and last samples
+/// themselves, so a noisy end sample pulls the output near that end (its influence falls below 1e-3 after
+/// six time constants). [`crate::shedding`] and [`crate::force_statistics`] discard that much at each end
+/// of the filtered series.
 ///
 /// This is what removes the MPS method's spurious high-frequency pressure oscillation from the force
 /// signals (seed paper, Fig. 8: filtered vs unfiltered lift). Choose the cutoff a few times above the
@@ -72,16 +89,7 @@ impl Biquad {
 pub fn lowpass_zero_phase(values: &[f64], dt: f64, cutoff_hz: f64) -> Result<Vec<f64>, AnalysisError> {
     check_len("values", values.len(), 1)?;
     check_finite("values", values)?;
-    check_positive("dt", dt, "the sample interval must be positive and finite")?;
-    check_positive("cutoff_hz", cutoff_hz, "the filter cutoff must be a positive, finite frequency")?;
-    let nyquist_hz = 0.5 / dt;
-    if cutoff_hz >= nyquist_hz {
-        return Err(AnalysisError::CutoffAboveNyquist { cutoff_hz, nyquist_hz });
-    }
-    let k = (PI * cutoff_hz * dt).tan();
-    let sections = BUTTERWORTH4_Q.map(|q| Biquad::lowpass(k, q));
-    let tau = sections.iter().map(Biquad::time_constant_samples).fold(0.0, f64::max);
-
+    let (sections, tau) = design(dt, cutoff_hz)?;
     let n = values.len();
     let pad = ((PAD_TIME_CONSTANTS * tau).ceil() as usize).min(n - 1);
     let (first, last) = (values[0], values[n - 1]);
@@ -99,6 +107,30 @@ pub fn lowpass_zero_phase(values: &[f64], dt: f64, cutoff_hz: f64) -> Result<Vec
     }
     ext.reverse();
     Ok(ext[pad..pad + n].to_vec())
+}
+
+/// The two biquads for `cutoff_hz` at sample interval `dt`, and the longest time constant in samples.
+fn design(dt: f64, cutoff_hz: f64) -> Result<([Biquad; 2], f64), AnalysisError> {
+    check_positive("dt", dt, "the sample interval must be positive and finite")?;
+    check_positive("cutoff_hz", cutoff_hz, "the filter cutoff must be a positive, finite frequency")?;
+    let nyquist_hz = 0.5 / dt;
+    if cutoff_hz >= nyquist_hz {
+        return Err(AnalysisError::CutoffAboveNyquist { cutoff_hz, nyquist_hz });
+    }
+    let k = (PI * cutoff_hz * dt).tan();
+    let sections = BUTTERWORTH4_Q.map(|q| Biquad::lowpass(k, q));
+    let tau = sections.iter().map(Biquad::time_constant_samples).fold(0.0, f64::max);
+    // A cutoff so low that round-off puts the poles on the unit circle: treat the memory as unbounded
+    // (the pad and the discarded edges are then capped by the signal length).
+    let tau = if tau.is_finite() && tau > 0.0 { tau } else { f64::INFINITY };
+    Ok((sections, tau))
+}
+
+/// Number of samples at each end of a [`lowpass_zero_phase`] output that are affected by the end
+/// samples (see `EDGE_TIME_CONSTANTS`).
+pub(crate) fn edge_samples(dt: f64, cutoff_hz: f64) -> Result<usize, AnalysisError> {
+    let (_, tau) = design(dt, cutoff_hz)?;
+    Ok((EDGE_TIME_CONSTANTS * tau).ceil() as usize)
 }
 
 /// Centred moving average over `window` samples (`window` odd). Near the ends the window shrinks
@@ -176,24 +208,37 @@ mod tests {
 
     #[test]
     fn filtfilt_removes_high_frequency() {
-        // 40 Hz at cutoff 2.5 Hz: the single-pass gain is 1/sqrt(1 + 16^8) = 2.3e-5, squared by filtfilt
-        // to 5.4e-10; the transient of the odd-reflected ends is bounded by the same order. Test at 1e-6.
+        // 40 Hz at cutoff 2.5 Hz, 100 Hz sampling: with the pre-warped bilinear design each section's gain
+        // there is 6.5e-4, so the cascade's is 4.3e-7 and filtfilt's 1.8e-13 (round-off level). Away from
+        // the ends (beyond `edge_samples`) the residual of the amplitude-2 oscillation must be at most the
+        // end leak 1e-3 x 2: tested at 2e-3. At the very ends the output passes through the end samples
+        // (odd reflection), which is why the analysis discards the edges.
         let dt = 0.01;
         let x = sine(4000, dt, 40.0, 2.0);
         let y = lowpass_zero_phase(&x, dt, 2.5).unwrap();
-        let worst = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        assert!(worst < 1e-6, "residual {worst}");
+        let edge = edge_samples(dt, 2.5).unwrap();
+        let worst = y[edge..4000 - edge].iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(worst < 2e-3, "residual {worst}");
+        let middle = y[1000..3000].iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(middle < 1e-10, "residual in the middle {middle}");
+        // Up to the kernel tail beyond the pad (measured 6e-6), the output passes through the end sample.
+        assert!((y[3999] - x[3999]).abs() < 1e-4, "end {} vs {}", y[3999], x[3999]);
     }
 
     #[test]
     fn constant_and_linear_signals_pass_unchanged() {
-        // Odd reflection continues a straight line exactly and the filter has unit DC gain and zero phase,
-        // so a ramp passes to round-off (tolerance 1e-9 on values of order 10).
+        // A constant passes to round-off (unit DC gain, steady-state start).
+        let c = vec![2.5; 300];
+        let y = lowpass_zero_phase(&c, 0.01, 1.0).unwrap();
+        assert!(y.iter().all(|v| (v - 2.5).abs() < 1e-12));
+        // A ramp: odd reflection continues it exactly, but the filter starts from the steady state of a
+        // constant, so a start transient of (group delay 42 samples) x (slope 0.02) = 0.83 must decay inside
+        // the pad of 6 time constants (e^-6 = 2.5e-3, times the overshoot of the Q = 1.31 section). The
+        // measured largest error is 5.6e-4; tested at 1e-3.
         let x: Vec<f64> = (0..500).map(|i| 3.0 + 0.02 * i as f64).collect();
         let y = lowpass_zero_phase(&x, 0.01, 1.0).unwrap();
-        for (a, b) in x.iter().zip(&y) {
-            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
-        }
+        let worst = x.iter().zip(&y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-3, "largest ramp error {worst}");
         assert_eq!(lowpass_zero_phase(&[4.0], 0.01, 1.0).unwrap(), vec![4.0]);
     }
 

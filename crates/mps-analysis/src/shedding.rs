@@ -4,7 +4,7 @@ use realfft::RealFftPlanner;
 use serde::{Deserialize, Serialize};
 
 use crate::AnalysisError;
-use crate::filter::lowpass_zero_phase;
+use crate::filter::{edge_samples, lowpass_zero_phase};
 use crate::series::{check_positive, check_series, resample_uniform};
 use crate::stats::{mean_unchecked, rms_unchecked};
 
@@ -45,6 +45,8 @@ pub struct SheddingParams {
     pub steady_threshold: f64,
     /// Cutoff of the zero-phase low-pass ([`crate::lowpass_zero_phase`]) applied before the steady test,
     /// the zero-crossing cross-check and the fluctuation statistics; `None` uses the signal unfiltered.
+    /// With a filter, `2.5 / cutoff_hz` seconds at each end of the filtered series are discarded (see
+    /// [`shedding`]).
     /// The spectral estimate always uses the unfiltered signal (the search band already excludes the
     /// high frequencies). Default `Some(U / D)`: five times the shedding frequency at St = 0.2, far
     /// below the MPS pressure oscillation. Must be below the Nyquist frequency of the series.
@@ -165,8 +167,10 @@ pub enum Shedding {
 ///
 /// Method:
 /// 1. resample to the median sample interval ([`crate::resample_uniform`]) and remove the mean;
-/// 2. low-pass with [`crate::lowpass_zero_phase`] at [`SheddingParams::filter_cutoff_hz`]; if the rms of
-///    the filtered signal is below [`SheddingParams::steady_threshold`], return [`Shedding::Steady`];
+/// 2. low-pass with [`crate::lowpass_zero_phase`] at [`SheddingParams::filter_cutoff_hz`] and discard
+///    six filter time constants (`2.5 / cutoff_hz` seconds; at most a quarter of the series) at each end,
+///    where the output is pulled towards the raw end samples; if the rms of the filtered signal about its
+///    mean is below [`SheddingParams::steady_threshold`], return [`Shedding::Steady`];
 /// 3. spectral estimate from the unfiltered, mean-removed signal: Hann window, zero padding to the next
 ///    power of two of at least 8x the length, real FFT, arg-max of the magnitude within
 ///    `[min_frequency_hz, max_frequency_hz]`, refined by a parabola through the log-magnitude of the
@@ -201,13 +205,12 @@ pub fn shedding(times: &[f64], lift: &[f64], params: &SheddingParams) -> Result<
     }
 
     let crossings = upward_crossings(&filtered);
-    let (Some(first), Some(last)) = (crossings.first(), crossings.last()) else {
-        return Err(AnalysisError::TooFewZeroCrossings { found: 0 });
-    };
-    if crossings.len() < 2 {
-        return Err(AnalysisError::TooFewZeroCrossings { found: crossings.len() });
+    let count = crossings.len();
+    if count < 2 {
+        return Err(AnalysisError::TooFewZeroCrossings { found: count });
     }
-    let frequency_zero_crossing_hz = (crossings.len() - 1) as f64 / ((last.position - first.position) * dt);
+    let span = (crossings[count - 1].position - crossings[0].position) * dt;
+    let frequency_zero_crossing_hz = (count - 1) as f64 / span;
 
     let scale = params.diameter / params.velocity;
     Ok(Shedding::Periodic(SheddingResult {
@@ -220,14 +223,19 @@ pub fn shedding(times: &[f64], lift: &[f64], params: &SheddingParams) -> Result<
     }))
 }
 
-/// Low-passes `x` if a cutoff is given and removes the mean of the result.
+/// Low-passes `x` if a cutoff is given, discards the edges that the end samples influence (at most a
+/// quarter of the series at each end), and removes the mean of the result.
 pub(crate) fn filtered_about_mean(
     x: &[f64],
     dt: f64,
     cutoff_hz: Option<f64>,
 ) -> Result<Vec<f64>, AnalysisError> {
     let mut y = match cutoff_hz {
-        Some(fc) => lowpass_zero_phase(x, dt, fc)?,
+        Some(fc) => {
+            let y = lowpass_zero_phase(x, dt, fc)?;
+            let edge = edge_samples(dt, fc)?.min(y.len() / 4);
+            y[edge..y.len() - edge].to_vec()
+        }
         None => x.to_vec(),
     };
     let m = mean_unchecked(&y);
@@ -313,14 +321,15 @@ mod tests {
 
     use super::*;
 
-    /// Measures the frequency error of the spectral estimate for pure tones and prints it, to document
-    /// the bound quoted in the tests below (run with `--nocapture`).
+    /// Bound on the spectral estimate for pure tones, quoted by the frequency tolerances of the tests.
     #[test]
     fn spectral_peak_pure_tone_error_bound() {
-        // For 100 Hz sampling and records of 10-60 s, tones between 0.37 and 2.3 Hz: the worst relative
-        // error of the zero-padded (8x) Hann + log-parabola estimate. The measured worst case is printed;
-        // the assertion is the bound stated in `pure_sine` (below 1e-3 of the padded bin width, i.e.
-        // 1.25e-4 of the unpadded bin 1/T, at >= 5 cycles; a conservative 2e-3 of a padded bin is used).
+        // 100 Hz sampling, records of 10-60 s, 40 tones between 0.37 and 2.32 Hz with varying phase, at
+        // least 5 cycles. Error of the 8x zero-padded Hann + log-parabola estimate, in padded bins
+        // `1 / (nfft dt)`: measured worst 1.4e-3 padded bins (= 1.7e-4 of the unpadded bin 1/T; the worst
+        // cases are the 5-cycle records, where the negative-frequency image leaks into the peak). Tested at
+        // 2e-3 padded bins. Since a padded bin is at most 1/(8T), the relative frequency error is below
+        // 2e-3 / (8 x cycles) = 5e-5 at 5 cycles and 1.3e-5 at 20 cycles.
         let dt = 0.01;
         let mut worst_bins: f64 = 0.0;
         for &seconds in &[10.0, 20.0, 40.0, 60.0] {
@@ -345,6 +354,20 @@ mod tests {
     }
 
     #[test]
+    fn band_errors() {
+        let dt = 0.01;
+        let x: Vec<f64> = (0..4000).map(|i| (2.0 * PI * 0.5 * i as f64 * dt).sin()).collect();
+        // Band ending inside the main lobe (half-width 2 / T = 0.05 Hz) below the peak: the spectrum rises
+        // towards its upper edge. (A band ending in the side lobes finds a side-lobe maximum instead.)
+        assert!(matches!(spectral_peak(&x, dt, 0.1, 0.48), Err(AnalysisError::PeakAtBandEdge { .. })));
+        // Band above the Nyquist frequency.
+        assert!(matches!(spectral_peak(&x, dt, 60.0, 70.0), Err(AnalysisError::EmptyBand { .. })));
+        // An infinite upper end is clamped to the Nyquist frequency.
+        let f = spectral_peak(&x, dt, 0.1, f64::INFINITY).unwrap();
+        assert!((f - 0.5).abs() < 1e-4);
+    }
+
+    #[test]
     fn crossings_with_hysteresis_ignore_chatter() {
         // A sine with a fast ripple (period 3 samples, 5 % of the amplitude) makes the samples chatter
         // across zero several times near each crossing; the hysteresis must still count one per period.
@@ -352,7 +375,8 @@ mod tests {
             .map(|i| (2.0 * PI * i as f64 / 200.0).sin() + 0.05 * (2.0 * PI * i as f64 / 3.0).cos())
             .collect();
         let c = upward_crossings(&y);
-        assert_eq!(c.len(), 10, "one upward crossing per 200-sample period");
+        // Crossings at samples 200, 400, ..., 1800: the one at sample 0 is not preceded by a dip.
+        assert_eq!(c.len(), 9, "one upward crossing per 200-sample period");
         for w in c.windows(2) {
             assert!(((w[1].position - w[0].position) - 200.0).abs() < 3.0);
         }

@@ -78,8 +78,8 @@ pub struct ForceStatistics {
 /// Both series are resampled to a uniform grid first, so the averages are time averages even with an
 /// adaptive time step. Only [`SheddingParams::filter_cutoff_hz`] of `params` is used: when set, the
 /// fluctuation statistics (`cd_std`, `cl_rms`, `cl_amplitude`) are taken from the zero-phase low-passed
-/// series, so the MPS pressure oscillation does not inflate them; the means are taken from the
-/// unfiltered series. Maxima and minima for the amplitude are refined by a parabola through the three
+/// series, so the MPS pressure oscillation does not inflate them, with the edges discarded as in
+/// [`crate::shedding`]; the means are taken from the whole unfiltered series. Maxima and minima for the amplitude are refined by a parabola through the three
 /// samples around them. Zero crossings use the same hysteresis as [`crate::shedding`].
 ///
 /// For a pure sinusoid `cl_amplitude = sqrt(2) * cl_rms`; mixing the two is the usual factor-1.41 error.

@@ -133,8 +133,8 @@ impl Domain {
 
     /// Checks that a position lies inside the domain on every non-periodic axis.
     pub fn check_inside(&self, index: usize, p: DVec2) -> Result<(), DomainError> {
-        let outside_x = !self.periodic[0] && !(p.x >= self.min.x && p.x <= self.max.x);
-        let outside_y = !self.periodic[1] && !(p.y >= self.min.y && p.y <= self.max.y);
+        let outside_x = !self.periodic[0] && !(self.min.x..=self.max.x).contains(&p.x);
+        let outside_y = !self.periodic[1] && !(self.min.y..=self.max.y).contains(&p.y);
         if outside_x || outside_y {
             return Err(DomainError::OutsideDomain {
                 index,

@@ -9,13 +9,16 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Default fluid clearance of [`BodyConstruction::Rings`], in units of `l0`: the fluid lattice nodes are
-/// kept where the signed distance is `>= 0.25 l0`.
+/// kept where the signed distance is `>= 0.05 l0`.
 ///
-/// Measured at `R = 10 l0` (tests `ring_clearance_scan`, `circle_constructions_report`): pnd / n0 of the
-/// ring's wall particles and of the first fluid shell. Larger clearances empty the shell next to the ring and
-/// lower both; 0.25 makes the fluid shell's mean closest to `n0` while the wall ring stays above it (see
-/// the crate report for the figures).
-pub const DEFAULT_RING_CLEARANCE: f64 = 0.25;
+/// Measured by brute-force pnd (test `ring_clearance_scan`) over R = 5, 10, 20 l0 with the centre at a cell
+/// corner and at a lattice node: the mean rms deviation of pnd/n0 over the ring's wall particles and the
+/// first fluid shell is 0.102 at 0.05 l0, 0.105 at 0.1, 0.135-0.19 for 0.15-0.5 l0 and 0.170 at 0 (nodes
+/// exactly on the surface kept). Clearances of 0.15 l0 and more empty the lattice nodes just outside the
+/// surface and leave a hole (at R = 10 l0 the shell mean drops from 1.003 n0 to 0.856 n0). The minimum
+/// fluid-to-ring distance stays above 0.5 l0. Even the best ring has +-14 % pnd scatter at the wall (the
+/// lattice cut has none on the initial lattice), so relax the fluid next to a ring before a run.
+pub const DEFAULT_RING_CLEARANCE: f64 = 0.05;
 
 fn default_ring_clearance() -> f64 {
     DEFAULT_RING_CLEARANCE
@@ -217,22 +220,24 @@ pub fn add_body<'g>(
     let tolerance = 1e-9 * l0;
     let body_ids: Vec<u32> = geometry.bodies.iter().map(|b| b.id).collect();
 
-    // Clearance to the walls: the surface point of each wall-layer particle of a wall.
+    // Clearance to the (flat) walls: the distance of the body from the plane of each wall-layer particle's
+    // surface point, taken at the bounding-box corners. Exact for axis-aligned walls (the box touches the
+    // body at its extremes); a lower bound for the diagonal corner normals of a tank.
+    let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
     let p = &geometry.particles;
     let mut nearest_wall: Option<(f64, u32)> = None;
     for k in 0..p.len() {
         if p.kind[k] != ParticleKind::Wall || body_ids.contains(&p.body[k]) {
             continue;
         }
-        let s = shape.signed_distance(local(p.position[k] + p.normal[k] * p.depth[k]));
+        let q = local(p.position[k] + p.normal[k] * p.depth[k]);
+        let s = corners.iter().map(|&c| p.normal[k].dot(c - q)).fold(f64::INFINITY, f64::min);
         if nearest_wall.is_none_or(|(m, _)| s < m) {
             nearest_wall = Some((s, p.body[k]));
         }
     }
-    if let Some((clearance, wall)) = nearest_wall {
-        if clearance < needed - tolerance {
-            return Err(GeometryError::BodyOverlapsWall { body: id, wall, clearance, needed });
-        }
+    if let Some((clearance, wall)) = nearest_wall.filter(|&(c, _)| c < needed - tolerance) {
+        return Err(GeometryError::BodyOverlapsWall { body: id, wall, clearance, needed });
     }
     for other in &geometry.bodies {
         let clearance = other

@@ -29,6 +29,8 @@
 //!   (plus headroom above an open tank).
 //! - All lengths are in metres, velocities in m/s.
 
+#![warn(missing_docs)]
+
 mod body;
 mod build;
 mod error;

@@ -296,7 +296,8 @@ fn polygon_validate(v: &[DVec2]) -> Result<(), String> {
     }
     let (lo, hi) = polygon_bounding_box(v);
     let scale = (hi - lo).max_element();
-    if !(twice_area(v).abs() > 1e-12 * scale * scale) {
+    let area = twice_area(v).abs();
+    if area.is_nan() || area <= 1e-12 * scale * scale {
         return Err("polygon vertices enclose zero area; give a closed outline".to_string());
     }
     Ok(())

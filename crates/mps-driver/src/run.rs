@@ -1,0 +1,277 @@
+//! Running a scene to its end: setup, checks, the time loop, outputs and `summary.json`.
+
+use crate::cases::{Observer, build};
+use crate::scene::{Scene, SceneError};
+use crate::simulation::{PhaseTimes, Simulation, SimulationError, StepParameters};
+use mps_core::{ParticleKind, ReferenceConstants};
+use mps_geometry::counts;
+use serde::Serialize;
+use serde_json::{Map, Value, json};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Options of a run that are not part of the scene.
+#[derive(Clone, Default)]
+pub struct RunOptions {
+    /// Print a progress line now and then on stderr.
+    pub progress: bool,
+    /// Set to stop the run after the current step (Ctrl-C).
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// Particle counts by kind.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Counts {
+    /// Fluid particles.
+    pub fluid: usize,
+    /// First-layer wall particles.
+    pub wall: usize,
+    /// Dummy particles.
+    pub dummy: usize,
+    /// All particles.
+    pub total: usize,
+}
+
+/// Contents of `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// "running", "ok", "interrupted", or "error: ...".
+    pub status: String,
+    /// Scene name.
+    pub scene: String,
+    /// Particle counts by kind.
+    pub particles: Counts,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time reached (s).
+    pub simulated_time: f64,
+    /// Wall-clock seconds of the time loop.
+    pub wall_seconds: f64,
+    /// Mean PCG iterations per step.
+    pub pressure_iterations_mean: f64,
+    /// Largest PCG iteration count of a step.
+    pub pressure_iterations_max: usize,
+    /// Steps whose pressure solve missed the tolerance.
+    pub pressure_unconverged_steps: u64,
+    /// Particle-steps per second of wall time.
+    pub particle_steps_per_second: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Phase timings (s).
+    pub timings: PhaseTimes,
+    /// The setup's figures.
+    pub metrics: Map<String, Value>,
+}
+
+impl Summary {
+    fn write(&self, dir: &Path) -> std::io::Result<()> {
+        // Atomic replace: a crash while writing never leaves a half summary.
+        let tmp = dir.join("summary.json.tmp");
+        std::fs::write(&tmp, serde_json::to_string_pretty(self).expect("summary serialises"))?;
+        std::fs::rename(tmp, dir.join("summary.json"))
+    }
+}
+
+/// Checks the physical and numerical settings of a scene before anything runs.
+pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
+    let positive = |field: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(SceneError::invalid(field, v, "must be a positive finite number"))
+        }
+    };
+    positive("spacing", scene.spacing)?;
+    positive("density", scene.density)?;
+    positive("viscosity", scene.viscosity)?;
+    positive("time.dt", scene.time.dt)?;
+    positive("time.end", scene.time.end)?;
+    let l0 = scene.spacing;
+    let dt = scene.time.dt;
+    let courant = velocity_scale * dt / l0;
+    if courant > scene.time.max_courant {
+        return Err(SceneError::invalid(
+            "time.dt",
+            dt,
+            format!(
+                "Courant number {courant:.3} for the velocity scale {velocity_scale:.4} m/s exceeds the limit {} \
+                 (time.max_courant): use dt <= {:.3e} s",
+                scene.time.max_courant,
+                scene.time.max_courant * l0 / velocity_scale
+            ),
+        ));
+    }
+    let diffusion = scene.viscosity * dt / (l0 * l0);
+    if diffusion > scene.time.max_diffusion_number {
+        return Err(SceneError::invalid(
+            "time.dt",
+            dt,
+            format!(
+                "diffusion number nu dt / l0^2 = {diffusion:.3} exceeds the limit {} (time.max_diffusion_number): \
+                 use dt <= {:.3e} s",
+                scene.time.max_diffusion_number,
+                scene.time.max_diffusion_number * l0 * l0 / scene.viscosity
+            ),
+        ));
+    }
+    if let Some(fs) = scene.free_surface {
+        if !(fs.threshold > 0.0 && fs.threshold < 1.0) {
+            return Err(SceneError::invalid("free_surface.threshold", fs.threshold, "must lie in (0, 1)"));
+        }
+    }
+    Ok(())
+}
+
+/// A set-up simulation with its observer, ready to run.
+pub struct Prepared {
+    /// The simulation.
+    pub simulation: Simulation,
+    /// Its observer.
+    pub observer: Observer,
+    /// Particle counts.
+    pub counts: Counts,
+}
+
+/// Builds and checks everything for a scene.
+pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
+    let built = build(scene)?;
+    validate(scene, built.velocity_scale)?;
+    let k = counts(&built.particles);
+    let counts = Counts { fluid: k.fluid, wall: k.wall, dummy: k.dummy, total: k.total };
+    let constants = ReferenceConstants::from_lattice(scene.spacing, scene.kernel);
+    let parameters = StepParameters {
+        dt: scene.time.dt,
+        density: scene.density,
+        viscosity: scene.viscosity,
+        body_acceleration: scene.gravity + scene.body_force,
+        pressure: scene.pressure,
+        free_surface_threshold: scene.free_surface.map(|f| f.threshold),
+        collision: scene.collision,
+        wall_models: built.wall_models,
+        numerics: scene.numerics,
+    };
+    let simulation = Simulation::new(built.particles, built.domain, constants, parameters, None)
+        .map_err(|e| SceneError::invalid("setup", "(initial state)", e.to_string()))?;
+    Ok(Prepared { simulation, observer: Observer::new(scene), counts })
+}
+
+/// Runs a scene into `out`, writing `summary.json` (also on failure), `series.csv` and `scene.ron`.
+/// Returns the summary; an `Err` only for problems before the run starts or with the output folder.
+pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Summary> {
+    use anyhow::Context;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
+    std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
+    let mut summary = Summary {
+        status: "running".into(),
+        scene: scene.name.clone(),
+        particles: Counts::default(),
+        steps: 0,
+        simulated_time: 0.0,
+        wall_seconds: 0.0,
+        pressure_iterations_mean: 0.0,
+        pressure_iterations_max: 0,
+        pressure_unconverged_steps: 0,
+        particle_steps_per_second: 0.0,
+        dt: scene.time.dt,
+        timings: PhaseTimes::default(),
+        metrics: Map::new(),
+    };
+    let Prepared { mut simulation, mut observer, counts } = match prepare(scene) {
+        Ok(p) => p,
+        Err(e) => {
+            summary.status = format!("error: {e}");
+            summary.write(out)?;
+            return Err(e.into());
+        }
+    };
+    summary.particles = counts;
+    summary.write(out)?;
+    let mut series = BufWriter::new(File::create(out.join("series.csv")).context("cannot create series.csv")?);
+    writeln!(series, "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions")?;
+    observer.observe(&simulation);
+
+    let steps_total = (scene.time.end / scene.time.dt).round() as u64;
+    let start = Instant::now();
+    let mut iterations_sum = 0u64;
+    let mut last_progress = Instant::now();
+    let outcome: Result<(), SimulationError> = loop {
+        if simulation.step >= steps_total {
+            break Ok(());
+        }
+        if options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
+            summary.status = "interrupted".into();
+            break Ok(());
+        }
+        let report = match simulation.advance() {
+            Ok(r) => r,
+            Err(e) => break Err(e),
+        };
+        iterations_sum += report.solve.iterations as u64;
+        summary.pressure_iterations_max = summary.pressure_iterations_max.max(report.solve.iterations);
+        if !report.solve.converged {
+            summary.pressure_unconverged_steps += 1;
+        }
+        observer.observe(&simulation);
+        if simulation.step % scene.output.series_every.max(1) as u64 == 0 {
+            writeln!(
+                series,
+                "{},{:.9e},{:.9e},{:.9e},{},{:.3e},{:.6e},{}",
+                simulation.step,
+                simulation.time,
+                simulation.kinetic_energy(),
+                simulation.mean_density_ratio(),
+                report.solve.iterations,
+                report.solve.relative_residual,
+                report.max_speed,
+                report.collisions
+            )?;
+        }
+        if simulation.step % scene.output.flush_every.max(1) as u64 == 0 {
+            series.flush()?;
+        }
+        if options.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
+            last_progress = Instant::now();
+            let elapsed = start.elapsed().as_secs_f64();
+            let rate = simulation.step as f64 / elapsed;
+            eprintln!(
+                "[{}] step {}/{} t = {:.4} s, {:.1} steps/s, ETA {:.0} s, PCG {}",
+                scene.name,
+                simulation.step,
+                steps_total,
+                simulation.time,
+                rate,
+                (steps_total - simulation.step) as f64 / rate.max(1e-9),
+                report.solve.iterations
+            );
+        }
+    };
+    series.flush()?;
+    let wall = start.elapsed().as_secs_f64();
+    summary.steps = simulation.step;
+    summary.simulated_time = simulation.time;
+    summary.wall_seconds = wall;
+    summary.pressure_iterations_mean = iterations_sum as f64 / simulation.step.max(1) as f64;
+    summary.particle_steps_per_second = (counts.total as f64 * simulation.step as f64) / wall.max(1e-12);
+    summary.timings = simulation.timings;
+    summary.metrics = observer.metrics(&simulation);
+    summary.metrics.insert("fluid_particles_final".into(), json!(simulation.particles.count(ParticleKind::Fluid)));
+    match outcome {
+        Ok(()) => {
+            if summary.status == "running" {
+                summary.status = "ok".into();
+            }
+        }
+        Err(e) => summary.status = format!("error: {e}"),
+    }
+    summary.write(out)?;
+    Ok(summary)
+}
+
+/// The default output folder of a scene: `results/NAME`.
+pub fn default_out(scene: &Scene) -> PathBuf {
+    PathBuf::from("results").join(&scene.name)
+}

@@ -1,0 +1,352 @@
+//! Scene files: what a run simulates and with which numerical models. RON in `cases/`, every field
+//! documented with its unit and default; unknown fields are refused.
+
+use glam::DVec2;
+use mps_core::KernelRadii;
+use mps_operators::{CollisionModel, GradientForm, WallModel};
+use mps_pressure::{SolverSettings, SourceTerm};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Errors while reading or checking a scene.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene {path}: {source}")]
+    Io {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// RON syntax or type error, with line and column.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// Path.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A `--set` override could not be applied.
+    #[error("--set {assignment}: {message}")]
+    Override {
+        /// The `path=value` text.
+        assignment: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A physically impossible or numerically unstable setting.
+    #[error("{field} = {value}: {message}")]
+    Invalid {
+        /// Dotted path of the field.
+        field: String,
+        /// The offending value.
+        value: String,
+        /// The limit and the fix.
+        message: String,
+    },
+}
+
+impl SceneError {
+    /// An [`SceneError::Invalid`] for `field` with `value`.
+    pub fn invalid(field: &str, value: impl std::fmt::Display, message: impl Into<String>) -> Self {
+        SceneError::Invalid { field: field.to_string(), value: value.to_string(), message: message.into() }
+    }
+}
+
+/// A simulation scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name used in outputs.
+    pub name: String,
+    /// Initial particle spacing `l0` (m). Required, positive.
+    pub spacing: f64,
+    /// Fluid density `rho` (kg/m^3). Default 1000.
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// Kinematic viscosity `nu` (m^2/s). Required, positive.
+    pub viscosity: f64,
+    /// Gravitational acceleration (m/s^2). Default zero: no gravity term is evaluated.
+    #[serde(default)]
+    pub gravity: DVec2,
+    /// Uniform body acceleration on the fluid (m/s^2), e.g. the driving force of a Poiseuille flow.
+    /// Default zero.
+    #[serde(default)]
+    pub body_force: DVec2,
+    /// Time stepping.
+    pub time: TimeControl,
+    /// What is simulated: geometry, initial state and the figures measured.
+    pub setup: Setup,
+    /// Influence radii in units of `l0`. Default 2.1 / 2.1 / 3.1.
+    #[serde(default)]
+    pub kernel: KernelRadii,
+    /// Pressure model and solver.
+    #[serde(default)]
+    pub pressure: PressureModel,
+    /// Free-surface detection; `None` (the default) for submerged scenes, where a false surface particle
+    /// would put `P = 0` inside the flow.
+    #[serde(default)]
+    pub free_surface: Option<FreeSurface>,
+    /// Collision safety net; `None` (the default) disables it.
+    #[serde(default)]
+    pub collision: Option<CollisionModel>,
+    /// Numerical housekeeping and blow-up limits.
+    #[serde(default)]
+    pub numerics: Numerics,
+    /// Output settings.
+    #[serde(default)]
+    pub output: OutputSettings,
+}
+
+fn default_density() -> f64 {
+    1000.0
+}
+
+/// Time stepping.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeControl {
+    /// Time step (s). Required, positive; checked against the Courant and viscous limits.
+    pub dt: f64,
+    /// Simulated end time (s). Required, positive.
+    pub end: f64,
+    /// Largest accepted Courant number `u dt / l0` for the scene's velocity scale. Default 0.5.
+    #[serde(default = "default_courant")]
+    pub max_courant: f64,
+    /// Largest accepted diffusion number `nu dt / l0^2`. Default 0.25 (the forward-Euler bound of the
+    /// lattice Laplacian is lambda / (2 d l0^2) = 0.61; the margin covers disorder).
+    #[serde(default = "default_diffusion")]
+    pub max_diffusion_number: f64,
+}
+
+fn default_courant() -> f64 {
+    0.5
+}
+fn default_diffusion() -> f64 {
+    0.25
+}
+
+/// Pressure model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PressureModel {
+    /// Source term of the Poisson equation. Default `Density(relaxation: 0.2)`.
+    pub source: SourceTerm,
+    /// Artificial compressibility `alpha` (1/Pa) on the diagonal. Default 0.
+    pub compressibility: f64,
+    /// Pair form of the pressure gradient. Default `MinimumPressure`.
+    pub gradient: GradientForm,
+    /// Clamp negative pressures to zero after the solve (free-surface practice). Default false: in a
+    /// submerged flow vortex cores go below the reference.
+    pub clamp_negative: bool,
+    /// Linear solver.
+    pub solver: SolverSettings,
+}
+
+impl Default for PressureModel {
+    fn default() -> Self {
+        Self {
+            source: SourceTerm::default(),
+            compressibility: 0.0,
+            gradient: GradientForm::default(),
+            clamp_negative: false,
+            solver: SolverSettings::default(),
+        }
+    }
+}
+
+/// Free-surface detection by the number-density threshold.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FreeSurface {
+    /// A fluid or wall particle with `n* < threshold n0` is a surface particle (`P = 0`). Default 0.97.
+    pub threshold: f64,
+}
+
+impl Default for FreeSurface {
+    fn default() -> Self {
+        Self { threshold: 0.97 }
+    }
+}
+
+/// Numerical housekeeping and blow-up limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    /// Neighbour-list skin in units of `l0`. Default 0.3: the list is rebuilt every step and once more if a
+    /// particle moved more than half of it.
+    pub skin: f64,
+    /// Reorder particles by cell every this many steps for memory locality (0: never). Default 50.
+    pub reorder_every: usize,
+    /// A step with `max |u| dt / l0` above this stops the run as blown up. Default 1.0.
+    pub blow_up_courant: f64,
+    /// A pair closer than this many `l0` stops the run as collapsed. Default 0.1.
+    pub collapse_distance: f64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Self { skin: 0.3, reorder_every: 50, blow_up_courant: 1.0, collapse_distance: 0.1 }
+    }
+}
+
+/// Output settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSettings {
+    /// Write a row of `series.csv` every this many steps. Default 1.
+    pub series_every: usize,
+    /// Flush the outputs every this many steps. Default 100.
+    pub flush_every: usize,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        Self { series_every: 1, flush_every: 100 }
+    }
+}
+
+/// What is simulated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Setup {
+    /// A still water column in an open-top tank under gravity (needs `gravity` and `free_surface`).
+    /// Metric `bottom_pressure_error`.
+    Hydrostatic(HydrostaticSetup),
+    /// Flow between two plates driven by `body_force`, periodic in x, from rest. Metric
+    /// `velocity_l2_error` against the transient series solution.
+    Poiseuille(PoiseuilleSetup),
+    /// Decaying shear wave `u = U sin(2 pi y / L)` in a doubly periodic box. Metric `decay_rate_error`.
+    ShearWave(ShearWaveSetup),
+}
+
+/// Hydrostatic tank.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrostaticSetup {
+    /// Inner tank width (m), a multiple of `spacing`.
+    pub width: f64,
+    /// Water depth `H` (m), a multiple of `spacing`.
+    pub depth: f64,
+    /// Side-wall height (m), a multiple of `spacing`, at least `depth`. Default `depth + 4 spacing`.
+    #[serde(default)]
+    pub wall_height: Option<f64>,
+    /// Start of the averaging window (s): the pressure is averaged from here to the end. Default 1.0.
+    #[serde(default = "one")]
+    pub settle_time: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Body-force-driven Poiseuille flow.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoiseuilleSetup {
+    /// Distance between the wall surfaces (m), a multiple of `spacing`.
+    pub width: f64,
+    /// Period in x (m), a multiple of `spacing`. Default `10 spacing`... at least `2 (3.1 + skin) l0`.
+    pub length: f64,
+    /// Wall-velocity model of the two plates. Default `NoSlip`.
+    #[serde(default)]
+    pub wall_model: WallModel,
+    /// Times (s) at which the profile error is measured besides the end time. Default none.
+    #[serde(default)]
+    pub sample_times: Vec<f64>,
+}
+
+/// Decaying shear wave.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShearWaveSetup {
+    /// Particles per side of the square box; the box side is `cells * spacing`.
+    pub cells: usize,
+    /// Velocity amplitude `U` (m/s).
+    pub amplitude: f64,
+}
+
+impl Scene {
+    /// Parses a scene from RON text; `path` names the source in error messages.
+    pub fn from_ron(text: &str, path: &str) -> Result<Self, SceneError> {
+        ron::from_str(text).map_err(|e| SceneError::Parse {
+            path: path.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+    }
+
+    /// Reads a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
+        Self::from_ron(&text, &path.display().to_string())
+    }
+
+    /// Applies `path.to.field=value` overrides. The value is read as JSON (numbers, booleans, arrays such
+    /// as `[0,-9.81]`, objects such as `{"Mixed":{"relaxation":0.01}}`) or, failing that, as a bare
+    /// string (enum variants such as `Jacobi`). Paths may skip the variant name of the setup
+    /// (`setup.width` for `setup.Hydrostatic.width`).
+    pub fn with_overrides(self, assignments: &[String]) -> Result<Self, SceneError> {
+        if assignments.is_empty() {
+            return Ok(self);
+        }
+        let mut tree = serde_json::to_value(&self).expect("a scene always serialises");
+        for assignment in assignments {
+            let fail = |message: String| SceneError::Override { assignment: assignment.clone(), message };
+            let (path, value) =
+                assignment.split_once('=').ok_or_else(|| fail("expected path.to.field=value".into()))?;
+            let value: serde_json::Value =
+                serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
+            let mut node = &mut tree;
+            let keys: Vec<&str> = path.split('.').collect();
+            for (depth, key) in keys.iter().enumerate() {
+                let last = depth + 1 == keys.len();
+                let object = match node {
+                    serde_json::Value::Object(map) => map,
+                    other => return Err(fail(format!("`{}` is not a structure (it is {other})", keys[..depth].join(".")))),
+                };
+                // Descend through an enum variant (`{"Variant": {...}}`) when the key is not at this level.
+                if !object.contains_key(*key) && object.len() == 1 {
+                    let (variant, inner) = object.iter_mut().next().expect("one entry");
+                    if variant.chars().next().is_some_and(char::is_uppercase) && inner.get(*key).is_some() {
+                        node = object.values_mut().next().expect("one entry");
+                        let object = node.as_object_mut().expect("checked above");
+                        if last {
+                            object.insert(key.to_string(), value.clone());
+                            break;
+                        }
+                        node = object.get_mut(*key).expect("checked above");
+                        continue;
+                    }
+                }
+                if !object.contains_key(*key) {
+                    let mut valid: Vec<&String> = object.keys().collect();
+                    valid.sort();
+                    return Err(fail(format!(
+                        "no field `{key}` here; valid fields: {}",
+                        valid.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+                    )));
+                }
+                if last {
+                    object.insert(key.to_string(), value.clone());
+                    break;
+                }
+                node = object.get_mut(*key).expect("checked above");
+            }
+        }
+        serde_json::from_value(tree)
+            .map_err(|e| SceneError::Override { assignment: assignments.join(" "), message: e.to_string() })
+    }
+
+    /// Serialises the scene as RON (for the run metadata).
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).expect("a scene always serialises")
+    }
+}

@@ -1,0 +1,485 @@
+//! The semi-implicit MPS time step (paper section 2, Fig. 1): explicit viscosity and forces, prediction,
+//! number density, implicit pressure, pressure-gradient correction.
+
+use glam::DVec2;
+use mps_conditioner::Recirculation;
+use mps_core::{Domain, ParticleKind, Particles, PermuteScratch, ReferenceConstants};
+use mps_neighbours::{NeighbourError, NeighbourList};
+use mps_operators::{Boundary, CollisionModel, GradientForm, Operators, WallModel};
+use mps_pressure::{PressureError, PressureInputs, PressureSystem, SolveReport, SourceTerm};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+use crate::scene::{Numerics, PressureModel};
+
+/// Why a run stopped before its end time.
+#[derive(Debug, Error)]
+pub enum SimulationError {
+    /// The neighbour search failed (a particle left the domain, or a NaN position).
+    #[error("step {step} (t = {time:.6} s): {source}")]
+    Neighbours {
+        /// Step.
+        step: u64,
+        /// Time.
+        time: f64,
+        /// Cause.
+        source: NeighbourError,
+    },
+    /// The pressure solve failed.
+    #[error("step {step} (t = {time:.6} s): {source}")]
+    Pressure {
+        /// Step.
+        step: u64,
+        /// Time.
+        time: f64,
+        /// Cause.
+        source: PressureError,
+    },
+    /// The state is no longer physical: NaN, runaway velocity, or a collapsed pair.
+    #[error("blow-up at step {step} (t = {time:.6} s): {reason}; particles involved: {particles}")]
+    BlowUp {
+        /// Step.
+        step: u64,
+        /// Time.
+        time: f64,
+        /// What was detected.
+        reason: String,
+        /// Ids and states of the particles involved.
+        particles: String,
+    },
+}
+
+/// Physical and numerical parameters of the time step, resolved from a scene.
+#[derive(Clone, Debug)]
+pub struct StepParameters {
+    /// Time step (s).
+    pub dt: f64,
+    /// Density (kg/m^3).
+    pub density: f64,
+    /// Kinematic viscosity (m^2/s).
+    pub viscosity: f64,
+    /// Gravity plus any body acceleration on the fluid (m/s^2).
+    pub body_acceleration: DVec2,
+    /// Pressure model.
+    pub pressure: PressureModel,
+    /// Free-surface threshold (fraction of `n0`), if the scene has a free surface.
+    pub free_surface_threshold: Option<f64>,
+    /// Collision model, if enabled.
+    pub collision: Option<CollisionModel>,
+    /// Wall model by body id.
+    pub wall_models: Vec<WallModel>,
+    /// Housekeeping.
+    pub numerics: Numerics,
+}
+
+/// Wall-clock seconds spent in each phase, accumulated over the run.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct PhaseTimes {
+    /// Neighbour-list rebuilds and reordering.
+    pub neighbours: f64,
+    /// Viscosity, forces, prediction, collisions.
+    pub explicit: f64,
+    /// Number density, surface flags, divergence and matrix assembly.
+    pub assembly: f64,
+    /// Pressure solve.
+    pub solve: f64,
+    /// Pressure gradient and correction.
+    pub correction: f64,
+    /// Blow-up checks.
+    pub checks: f64,
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct StepReport {
+    /// Pressure solve outcome.
+    pub solve: SolveReport,
+    /// Colliding pairs.
+    pub collisions: usize,
+    /// Largest fluid speed after the step (m/s).
+    pub max_speed: f64,
+    /// Extra neighbour rebuilds triggered by the skin.
+    pub extra_rebuilds: usize,
+}
+
+/// A running simulation: particles, the neighbour list, the pressure system and every scratch buffer.
+pub struct Simulation {
+    /// Particle state.
+    pub particles: Particles,
+    /// Domain.
+    pub domain: Domain,
+    /// Lattice reference constants.
+    pub constants: ReferenceConstants,
+    /// Step parameters.
+    pub parameters: StepParameters,
+    /// Recirculation (flow conditioner and warm-up), for tunnel scenes.
+    pub recirculation: Option<Recirculation>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Accumulated phase timings.
+    pub timings: PhaseTimes,
+    neighbours: NeighbourList,
+    pressure: PressureSystem,
+    scratch: Scratch,
+}
+
+#[derive(Default)]
+struct Scratch {
+    laplacian: Vec<DVec2>,
+    acceleration: Vec<DVec2>,
+    gradient: Vec<DVec2>,
+    delta_velocity: Vec<DVec2>,
+    old_positions: Vec<DVec2>,
+    minimum: Vec<f64>,
+    divergence: Vec<f64>,
+    dirichlet: Vec<bool>,
+    permute: PermuteScratch,
+}
+
+impl Simulation {
+    /// A simulation of `particles` in `domain`.
+    pub fn new(
+        particles: Particles,
+        domain: Domain,
+        constants: ReferenceConstants,
+        parameters: StepParameters,
+        recirculation: Option<Recirculation>,
+    ) -> Result<Self, SimulationError> {
+        let skin = parameters.numerics.skin * constants.spacing;
+        let neighbours = NeighbourList::new(domain, constants.max_radius(), skin)
+            .map_err(|source| SimulationError::Neighbours { step: 0, time: 0.0, source })?;
+        let n = particles.len();
+        let pressure = PressureSystem::new(parameters.pressure.solver);
+        let mut sim = Self {
+            particles,
+            domain,
+            constants,
+            parameters,
+            recirculation,
+            time: 0.0,
+            step: 0,
+            timings: PhaseTimes::default(),
+            neighbours,
+            pressure,
+            scratch: Scratch::default(),
+        };
+        let s = &mut sim.scratch;
+        s.laplacian.resize(n, DVec2::ZERO);
+        s.acceleration.resize(n, DVec2::ZERO);
+        s.gradient.resize(n, DVec2::ZERO);
+        s.delta_velocity.resize(n, DVec2::ZERO);
+        s.old_positions.resize(n, DVec2::ZERO);
+        s.minimum.resize(n, 0.0);
+        s.divergence.resize(n, 0.0);
+        s.dirichlet.resize(n, false);
+        // Initial number density (for outputs and the first diagnostics).
+        sim.rebuild_neighbours()?;
+        let ops = Operators::new(&sim.particles.position, &sim.particles.kind, &sim.neighbours, &sim.constants);
+        ops.number_density(&mut sim.particles.number_density);
+        Ok(sim)
+    }
+
+    /// The neighbour list of the last step.
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+
+    /// Operators over the current state.
+    pub fn operators(&self) -> Operators<'_> {
+        Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants)
+    }
+
+    /// Boundary data over the current state.
+    pub fn boundary(&self) -> Boundary<'_> {
+        Boundary {
+            body: &self.particles.body,
+            normal: &self.particles.normal,
+            depth: &self.particles.depth,
+            models: &self.parameters.wall_models,
+        }
+    }
+
+    /// Minimum pressures `P_hat` of the last correction.
+    pub fn minimum_pressure(&self) -> &[f64] {
+        &self.scratch.minimum
+    }
+
+    /// Dirichlet (free-surface) flags of the last step.
+    pub fn dirichlet(&self) -> &[bool] {
+        &self.scratch.dirichlet
+    }
+
+    fn rebuild_neighbours(&mut self) -> Result<(), SimulationError> {
+        let (step, time) = (self.step, self.time);
+        self.neighbours
+            .build(&self.particles.position)
+            .map_err(|source| SimulationError::Neighbours { step, time, source })
+    }
+
+    /// Advances one time step.
+    pub fn advance(&mut self) -> Result<StepReport, SimulationError> {
+        let parameters = self.parameters.clone();
+        let p = &parameters;
+        let dt = p.dt;
+        let mut report = StepReport::default();
+
+        // Neighbours at r^n (reordered by cell from time to time).
+        let t0 = Instant::now();
+        self.rebuild_neighbours()?;
+        if p.numerics.reorder_every > 0 && self.step % p.numerics.reorder_every as u64 == 0 {
+            let order = self.neighbours.cell_order().to_vec();
+            self.particles.permute(&order, &mut self.scratch.permute);
+            self.rebuild_neighbours()?;
+        }
+        let t1 = Instant::now();
+        self.timings.neighbours += (t1 - t0).as_secs_f64();
+
+        // Explicit part: viscosity, gravity and body force, recirculation; prediction u*, r*.
+        self.scratch.old_positions.copy_from_slice(&self.particles.position);
+        {
+            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let boundary = Boundary {
+                body: &self.particles.body,
+                normal: &self.particles.normal,
+                depth: &self.particles.depth,
+                models: &p.wall_models,
+            };
+            let acc = &mut self.scratch.acceleration;
+            if p.viscosity > 0.0 {
+                ops.velocity_laplacian(&self.particles.velocity, &boundary, &mut self.scratch.laplacian);
+                let nu = p.viscosity;
+                let g = p.body_acceleration;
+                acc.par_iter_mut().zip(self.scratch.laplacian.par_iter()).for_each(|(a, l)| *a = g + nu * *l);
+            } else {
+                acc.iter_mut().for_each(|a| *a = p.body_acceleration);
+            }
+            if let Some(rec) = &self.recirculation {
+                rec.add_explicit_acceleration(
+                    self.time,
+                    &self.particles.position,
+                    &self.particles.velocity,
+                    &self.particles.kind,
+                    acc,
+                );
+            }
+        }
+        let domain = self.domain;
+        {
+            let kinds = &self.particles.kind;
+            let acc = &self.scratch.acceleration;
+            self.particles
+                .velocity
+                .par_iter_mut()
+                .zip(self.particles.position.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (u, x))| {
+                    if kinds[i] == ParticleKind::Fluid {
+                        *u += dt * acc[i];
+                        *x = domain.wrap(*x + dt * *u);
+                    }
+                });
+        }
+        if let Some(rec) = &self.recirculation {
+            rec.finish_step(
+                self.time,
+                &self.scratch.old_positions,
+                &self.particles.position,
+                &mut self.particles.velocity,
+                &self.particles.kind,
+            );
+        }
+        if let Some(collision) = p.collision {
+            if !self.neighbours.is_valid_for(&self.particles.position) {
+                self.rebuild_neighbours()?;
+                report.extra_rebuilds += 1;
+            }
+            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            report.collisions =
+                collision.velocity_changes(&ops, &self.particles.velocity, &mut self.scratch.delta_velocity);
+            if report.collisions > 0 {
+                let du = &self.scratch.delta_velocity;
+                self.particles
+                    .velocity
+                    .par_iter_mut()
+                    .zip(self.particles.position.par_iter_mut())
+                    .enumerate()
+                    .for_each(|(i, (u, x))| {
+                        if du[i] != DVec2::ZERO {
+                            *u += du[i];
+                            *x = domain.wrap(*x + dt * du[i]);
+                        }
+                    });
+            }
+        }
+        if !self.neighbours.is_valid_for(&self.particles.position) {
+            self.rebuild_neighbours()?;
+            report.extra_rebuilds += 1;
+        }
+        let t2 = Instant::now();
+        self.timings.explicit += (t2 - t1).as_secs_f64();
+
+        // Implicit part: number density at r*, Poisson equation, solve.
+        {
+            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            ops.number_density(&mut self.particles.number_density);
+            let n0 = self.constants.number_density;
+            match p.free_surface_threshold {
+                Some(beta) => {
+                    let kinds = &self.particles.kind;
+                    let n = &self.particles.number_density;
+                    self.scratch
+                        .dirichlet
+                        .par_iter_mut()
+                        .enumerate()
+                        .for_each(|(i, d)| *d = kinds[i].has_pressure() && n[i] < beta * n0);
+                }
+                None => self.scratch.dirichlet.iter_mut().for_each(|d| *d = false),
+            }
+            let mixed = matches!(p.pressure.source, SourceTerm::Mixed { .. });
+            if mixed {
+                ops.divergence(&self.particles.velocity, &mut self.scratch.divergence);
+            }
+            let inputs = PressureInputs {
+                number_density: &self.particles.number_density,
+                divergence: mixed.then_some(&self.scratch.divergence[..]),
+                dirichlet: &self.scratch.dirichlet,
+                density: p.density,
+                dt,
+                source: p.pressure.source,
+                compressibility: p.pressure.compressibility,
+            };
+            let (step, time) = (self.step, self.time);
+            self.pressure
+                .assemble(&ops, &inputs)
+                .map_err(|source| SimulationError::Pressure { step, time, source })?;
+        }
+        let t3 = Instant::now();
+        self.timings.assembly += (t3 - t2).as_secs_f64();
+        let (step, time) = (self.step, self.time);
+        report.solve = self
+            .pressure
+            .solve(&mut self.particles.pressure, &self.scratch.dirichlet, &self.particles.kind)
+            .map_err(|source| SimulationError::Pressure { step, time, source })?;
+        if p.pressure.clamp_negative {
+            self.particles.pressure.par_iter_mut().for_each(|v| *v = v.max(0.0));
+        }
+        let t4 = Instant::now();
+        self.timings.solve += (t4 - t3).as_secs_f64();
+
+        // Correction: u^{n+1} = u* - dt grad P / rho, r^{n+1} = r* - dt^2 grad P / rho.
+        {
+            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let form = p.pressure.gradient;
+            if form == GradientForm::MinimumPressure {
+                ops.minimum_pressure(&self.particles.pressure, &mut self.scratch.minimum);
+            }
+            ops.pressure_gradient(&self.particles.pressure, &self.scratch.minimum, form, &mut self.scratch.gradient);
+        }
+        {
+            let kinds = &self.particles.kind;
+            let grad = &self.scratch.gradient;
+            let rho = p.density;
+            self.particles
+                .velocity
+                .par_iter_mut()
+                .zip(self.particles.position.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (u, x))| {
+                    if kinds[i] == ParticleKind::Fluid {
+                        let a = -grad[i] / rho;
+                        *u += dt * a;
+                        *x = domain.wrap(*x + dt * dt * a);
+                    }
+                });
+        }
+        let t5 = Instant::now();
+        self.timings.correction += (t5 - t4).as_secs_f64();
+
+        self.time += dt;
+        self.step += 1;
+        report.max_speed = self.check_state()?;
+        self.timings.checks += t5.elapsed().as_secs_f64();
+        Ok(report)
+    }
+
+    /// Blow-up checks after a step: non-finite state, runaway velocity, collapsed pairs. Returns the
+    /// largest fluid speed.
+    fn check_state(&self) -> Result<f64, SimulationError> {
+        let p = &self.particles;
+        let describe = |i: usize| {
+            format!(
+                "id {} at ({:.4}, {:.4}) u = ({:.4e}, {:.4e}) P = {:.4e}",
+                p.id[i], p.position[i].x, p.position[i].y, p.velocity[i].x, p.velocity[i].y, p.pressure[i]
+            )
+        };
+        let blow_up = |reason: String, ids: Vec<usize>| SimulationError::BlowUp {
+            step: self.step,
+            time: self.time,
+            reason,
+            particles: ids.into_iter().take(5).map(describe).collect::<Vec<_>>().join("; "),
+        };
+        let bad: Vec<usize> = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| {
+                !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.pressure[i].is_finite())
+            })
+            .collect();
+        if !bad.is_empty() {
+            return Err(blow_up(format!("{} particles with NaN or infinite state", bad.len()), bad));
+        }
+        let (fastest, max_speed) = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| (i, p.velocity[i].length()))
+            .reduce(|| (usize::MAX, 0.0), |a, b| if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a });
+        let courant = max_speed * self.parameters.dt / self.constants.spacing;
+        if courant > self.parameters.numerics.blow_up_courant {
+            return Err(blow_up(
+                format!(
+                    "runaway velocity {max_speed:.4e} m/s (Courant {courant:.3} > limit {})",
+                    self.parameters.numerics.blow_up_courant
+                ),
+                vec![fastest],
+            ));
+        }
+        let limit = self.parameters.numerics.collapse_distance * self.constants.spacing;
+        if let Some((i, j)) = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .find_map_first(|i| {
+                self.neighbours
+                    .neighbours(i, &p.position, limit)
+                    .next()
+                    .map(|nb| (i, nb.j))
+            })
+        {
+            return Err(blow_up(
+                format!("collapsed pair closer than {} l0", self.parameters.numerics.collapse_distance),
+                vec![i, j],
+            ));
+        }
+        Ok(max_speed)
+    }
+
+    /// Kinetic energy of the fluid per unit span (J/m), `sum 1/2 rho l0^2 |u|^2`.
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.particles;
+        let m = self.parameters.density * self.constants.spacing * self.constants.spacing;
+        mps_core::deterministic_sum(p.len(), |i| {
+            if p.kind[i] == ParticleKind::Fluid { 0.5 * m * p.velocity[i].length_squared() } else { 0.0 }
+        })
+    }
+
+    /// Mean number density of the fluid relative to `n0`.
+    pub fn mean_density_ratio(&self) -> f64 {
+        let p = &self.particles;
+        let fluid = p.count(ParticleKind::Fluid).max(1) as f64;
+        mps_core::deterministic_sum(p.len(), |i| if p.kind[i] == ParticleKind::Fluid { p.number_density[i] } else { 0.0 })
+            / fluid
+            / self.constants.number_density
+    }
+}
