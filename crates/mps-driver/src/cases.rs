@@ -34,8 +34,8 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
     match &scene.setup {
         Setup::Hydrostatic(h) => {
             let wall_height = h.wall_height.unwrap_or(h.depth + 4.0 * l0);
-            let geometry =
-                tank(&TankSpec::new(h.width, h.depth, wall_height, l0)).map_err(|e| geometry_error("setup", e))?;
+            let geometry = tank(&TankSpec::new(h.width, h.depth, wall_height, l0))
+                .map_err(|e| geometry_error("setup", e))?;
             let g = scene.gravity.length();
             Ok(Built {
                 particles: geometry.particles.clone(),
@@ -152,7 +152,9 @@ impl Observer {
                 }
             }
             Observer::Poiseuille { setup, force, viscosity, errors, next } => {
-                while *next < setup.sample_times.len() && sim.time + 0.5 * sim.parameters.dt >= setup.sample_times[*next] {
+                while *next < setup.sample_times.len()
+                    && sim.time + 0.5 * sim.parameters.dt >= setup.sample_times[*next]
+                {
                     errors.push((sim.time, poiseuille_error(sim, setup, *force, *viscosity)));
                     *next += 1;
                 }

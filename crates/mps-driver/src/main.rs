@@ -38,7 +38,10 @@ fn main() -> Result<()> {
             let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
             let summary = run(&scene, &out, &RunOptions { progress: !quiet, interrupt: None })
                 .with_context(|| format!("run of {} failed", scene.name))?;
-            println!("{}: status {}, {} steps in {:.1} s", scene.name, summary.status, summary.steps, summary.wall_seconds);
+            println!(
+                "{}: status {}, {} steps in {:.1} s",
+                scene.name, summary.status, summary.steps, summary.wall_seconds
+            );
             println!("metrics: {}", serde_json::to_string_pretty(&summary.metrics)?);
             println!("outputs in {}", out.display());
             if summary.status != "ok" {

@@ -151,7 +151,7 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
         pressure: scene.pressure,
         free_surface_threshold: scene.free_surface.map(|f| f.threshold),
         collision: scene.collision,
-        wall_models: built.wall_models,
+        wall_models: built.wall_models.into(),
         numerics: scene.numerics,
     };
     let simulation = Simulation::new(built.particles, built.domain, constants, parameters, None)
@@ -190,8 +190,12 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
     };
     summary.particles = counts;
     summary.write(out)?;
-    let mut series = BufWriter::new(File::create(out.join("series.csv")).context("cannot create series.csv")?);
-    writeln!(series, "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions")?;
+    let mut series =
+        BufWriter::new(File::create(out.join("series.csv")).context("cannot create series.csv")?);
+    writeln!(
+        series,
+        "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions"
+    )?;
     observer.observe(&simulation);
 
     let steps_total = (scene.time.end / scene.time.dt).round() as u64;
@@ -258,7 +262,9 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
     summary.particle_steps_per_second = (counts.total as f64 * simulation.step as f64) / wall.max(1e-12);
     summary.timings = simulation.timings;
     summary.metrics = observer.metrics(&simulation);
-    summary.metrics.insert("fluid_particles_final".into(), json!(simulation.particles.count(ParticleKind::Fluid)));
+    summary
+        .metrics
+        .insert("fluid_particles_final".into(), json!(simulation.particles.count(ParticleKind::Fluid)));
     match outcome {
         Ok(()) => {
             if summary.status == "running" {

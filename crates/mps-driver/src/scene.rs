@@ -308,31 +308,30 @@ impl Scene {
             let keys: Vec<&str> = path.split('.').collect();
             for (depth, key) in keys.iter().enumerate() {
                 let last = depth + 1 == keys.len();
+                // Descend through an enum variant (`{"Variant": {...}}`) unless the key names the variant.
+                let is_variant = |v: &serde_json::Value| {
+                    v.as_object().is_some_and(|m| {
+                        m.len() == 1
+                            && m.keys().all(|k| k.chars().next().is_some_and(char::is_uppercase) && k != key)
+                            && m.values().all(serde_json::Value::is_object)
+                    })
+                };
+                if is_variant(node) {
+                    node = node.as_object_mut().and_then(|m| m.values_mut().next()).expect("checked");
+                }
                 let object = match node {
                     serde_json::Value::Object(map) => map,
-                    other => return Err(fail(format!("`{}` is not a structure (it is {other})", keys[..depth].join(".")))),
-                };
-                // Descend through an enum variant (`{"Variant": {...}}`) when the key is not at this level.
-                if !object.contains_key(*key) && object.len() == 1 {
-                    let (variant, inner) = object.iter_mut().next().expect("one entry");
-                    if variant.chars().next().is_some_and(char::is_uppercase) && inner.get(*key).is_some() {
-                        node = object.values_mut().next().expect("one entry");
-                        let object = node.as_object_mut().expect("checked above");
-                        if last {
-                            object.insert(key.to_string(), value.clone());
-                            break;
-                        }
-                        node = object.get_mut(*key).expect("checked above");
-                        continue;
+                    other => {
+                        return Err(fail(format!(
+                            "`{}` is not a structure (it is {other})",
+                            keys[..depth].join(".")
+                        )));
                     }
-                }
+                };
                 if !object.contains_key(*key) {
-                    let mut valid: Vec<&String> = object.keys().collect();
-                    valid.sort();
-                    return Err(fail(format!(
-                        "no field `{key}` here; valid fields: {}",
-                        valid.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
-                    )));
+                    let mut valid: Vec<&str> = object.keys().map(String::as_str).collect();
+                    valid.sort_unstable();
+                    return Err(fail(format!("no field `{key}` here; valid fields: {}", valid.join(", "))));
                 }
                 if last {
                     object.insert(key.to_string(), value.clone());
@@ -347,6 +346,7 @@ impl Scene {
 
     /// Serialises the scene as RON (for the run metadata).
     pub fn to_ron(&self) -> String {
-        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).expect("a scene always serialises")
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("a scene always serialises")
     }
 }

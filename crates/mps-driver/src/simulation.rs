@@ -68,8 +68,8 @@ pub struct StepParameters {
     pub free_surface_threshold: Option<f64>,
     /// Collision model, if enabled.
     pub collision: Option<CollisionModel>,
-    /// Wall model by body id.
-    pub wall_models: Vec<WallModel>,
+    /// Wall model by body id (shared: the step reads it while the particles change).
+    pub wall_models: std::sync::Arc<[WallModel]>,
     /// Housekeeping.
     pub numerics: Numerics,
 }
@@ -178,7 +178,8 @@ impl Simulation {
         s.dirichlet.resize(n, false);
         // Initial number density (for outputs and the first diagnostics).
         sim.rebuild_neighbours()?;
-        let ops = Operators::new(&sim.particles.position, &sim.particles.kind, &sim.neighbours, &sim.constants);
+        let ops =
+            Operators::new(&sim.particles.position, &sim.particles.kind, &sim.neighbours, &sim.constants);
         ops.number_density(&mut sim.particles.number_density);
         Ok(sim)
     }
@@ -215,9 +216,11 @@ impl Simulation {
 
     fn rebuild_neighbours(&mut self) -> Result<(), SimulationError> {
         let (step, time) = (self.step, self.time);
-        self.neighbours
-            .build(&self.particles.position)
-            .map_err(|source| SimulationError::Neighbours { step, time, source })
+        self.neighbours.build(&self.particles.position).map_err(|source| SimulationError::Neighbours {
+            step,
+            time,
+            source,
+        })
     }
 
     /// Advances one time step.
@@ -241,7 +244,12 @@ impl Simulation {
         // Explicit part: viscosity, gravity and body force, recirculation; prediction u*, r*.
         self.scratch.old_positions.copy_from_slice(&self.particles.position);
         {
-            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let ops = Operators::new(
+                &self.particles.position,
+                &self.particles.kind,
+                &self.neighbours,
+                &self.constants,
+            );
             let boundary = Boundary {
                 body: &self.particles.body,
                 normal: &self.particles.normal,
@@ -297,7 +305,12 @@ impl Simulation {
                 self.rebuild_neighbours()?;
                 report.extra_rebuilds += 1;
             }
-            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let ops = Operators::new(
+                &self.particles.position,
+                &self.particles.kind,
+                &self.neighbours,
+                &self.constants,
+            );
             report.collisions =
                 collision.velocity_changes(&ops, &self.particles.velocity, &mut self.scratch.delta_velocity);
             if report.collisions > 0 {
@@ -324,7 +337,12 @@ impl Simulation {
 
         // Implicit part: number density at r*, Poisson equation, solve.
         {
-            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let ops = Operators::new(
+                &self.particles.position,
+                &self.particles.kind,
+                &self.neighbours,
+                &self.constants,
+            );
             ops.number_density(&mut self.particles.number_density);
             let n0 = self.constants.number_density;
             match p.free_surface_threshold {
@@ -353,9 +371,11 @@ impl Simulation {
                 compressibility: p.pressure.compressibility,
             };
             let (step, time) = (self.step, self.time);
-            self.pressure
-                .assemble(&ops, &inputs)
-                .map_err(|source| SimulationError::Pressure { step, time, source })?;
+            self.pressure.assemble(&ops, &inputs).map_err(|source| SimulationError::Pressure {
+                step,
+                time,
+                source,
+            })?;
         }
         let t3 = Instant::now();
         self.timings.assembly += (t3 - t2).as_secs_f64();
@@ -372,12 +392,22 @@ impl Simulation {
 
         // Correction: u^{n+1} = u* - dt grad P / rho, r^{n+1} = r* - dt^2 grad P / rho.
         {
-            let ops = Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+            let ops = Operators::new(
+                &self.particles.position,
+                &self.particles.kind,
+                &self.neighbours,
+                &self.constants,
+            );
             let form = p.pressure.gradient;
             if form == GradientForm::MinimumPressure {
                 ops.minimum_pressure(&self.particles.pressure, &mut self.scratch.minimum);
             }
-            ops.pressure_gradient(&self.particles.pressure, &self.scratch.minimum, form, &mut self.scratch.gradient);
+            ops.pressure_gradient(
+                &self.particles.pressure,
+                &self.scratch.minimum,
+                form,
+                &mut self.scratch.gradient,
+            );
         }
         {
             let kinds = &self.particles.kind;
@@ -450,12 +480,7 @@ impl Simulation {
         if let Some((i, j)) = (0..p.len())
             .into_par_iter()
             .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .find_map_first(|i| {
-                self.neighbours
-                    .neighbours(i, &p.position, limit)
-                    .next()
-                    .map(|nb| (i, nb.j))
-            })
+            .find_map_first(|i| self.neighbours.neighbours(i, &p.position, limit).next().map(|nb| (i, nb.j)))
         {
             return Err(blow_up(
                 format!("collapsed pair closer than {} l0", self.parameters.numerics.collapse_distance),
@@ -478,8 +503,9 @@ impl Simulation {
     pub fn mean_density_ratio(&self) -> f64 {
         let p = &self.particles;
         let fluid = p.count(ParticleKind::Fluid).max(1) as f64;
-        mps_core::deterministic_sum(p.len(), |i| if p.kind[i] == ParticleKind::Fluid { p.number_density[i] } else { 0.0 })
-            / fluid
+        mps_core::deterministic_sum(p.len(), |i| {
+            if p.kind[i] == ParticleKind::Fluid { p.number_density[i] } else { 0.0 }
+        }) / fluid
             / self.constants.number_density
     }
 }

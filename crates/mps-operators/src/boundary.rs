@@ -15,7 +15,11 @@ pub enum WallModel {
     /// depth below the surface and `d_i` the fluid particle's distance above it. Puts the no-slip plane on
     /// the nominal surface, half a spacing beyond the last fluid row.
     NoSlipMirror {
-        /// Cap on `beta`; Morris et al. use 1.5.
+        /// Cap on `beta`. Default 6 = `1 + 2.5 / 0.5`, the exact linear extrapolation from the first fluid
+        /// row to the deepest dummy row. Morris et al.'s SPH value 1.5 caps even the first wall row
+        /// (`beta = 2`) and was measured to give a 7.4 % Poiseuille error at 20 particles across, against
+        /// 1.0 % with 6.
+        #[serde(default = "default_beta_max")]
         beta_max: f64,
     },
     /// Free slip: the tangential fluid velocity is mirrored unchanged and the normal component relative to
@@ -49,4 +53,8 @@ pub fn boundary_velocity(
             fluid_velocity - 2.0 * relative.dot(normal) * normal
         }
     }
+}
+
+fn default_beta_max() -> f64 {
+    6.0
 }

@@ -1,0 +1,134 @@
+//! Verification of the MPS core against analytic solutions, run through the driver exactly as a user runs
+//! a scene: each test loads a scene from `cases/`, runs it into a scratch folder and reads the figures from
+//! that folder's `summary.json`.
+
+use mps_driver::{RunOptions, Scene, run};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mps-verification-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Loads `cases/NAME.ron` with overrides, runs it and returns its `summary.json`.
+fn run_case(name: &str, overrides: &[&str], tag: &str) -> Value {
+    let scene = Scene::load(&repo().join("cases").join(format!("{name}.ron")))
+        .unwrap()
+        .with_overrides(&overrides.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+        .unwrap();
+    let out = scratch(tag);
+    run(&scene, &out, &RunOptions::default()).unwrap();
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn metric(summary: &Value, key: &str) -> f64 {
+    summary["metrics"][key].as_f64().unwrap_or_else(|| panic!("metric {key} missing in {summary}"))
+}
+
+#[test]
+fn shear_wave_decays_at_the_viscous_rate() {
+    // Analytic: KE ~ exp(-8 pi^2 nu t / L^2). The lattice Laplacian's error at k l0 = 2 pi / 50 is
+    // (k l0)^2 / 12 ~ 0.13 % for the plain second difference, and the prototype measured -0.7 % at 50 x 50;
+    // the issue's bound is 2 %.
+    let s = run_case("shear_wave", &[], "shear");
+    assert_eq!(s["status"], "ok", "{s}");
+    let e = metric(&s, "decay_rate_error");
+    assert!(e.abs() < 0.02, "decay-rate error {e}");
+    assert_eq!(s["particles"]["fluid"], 2500);
+}
+
+#[test]
+fn hydrostatic_bottom_pressure_matches_rho_g_h() {
+    // rho g (H + l0/2) at the bottom wall layer, time-averaged over the 2 s after settling. The issue's bound
+    // is 5 % (the prototype gave +2-3 %: the free-surface particles at P = 0 sit half a spacing below the
+    // nominal surface, and the relaxed source lets the column compress by ~1 %).
+    let s = run_case("hydrostatic", &[], "hydrostatic");
+    assert_eq!(s["status"], "ok", "{s}");
+    let e = metric(&s, "bottom_pressure_error");
+    assert!(e.abs() < 0.05, "bottom pressure error {e}");
+    assert!(metric(&s, "samples") >= 1000.0, "fewer than 1 s of samples");
+}
+
+#[test]
+fn poiseuille_with_mirrored_wall_velocity_is_within_two_percent() {
+    // Extrapolated (mirrored) wall velocity puts the no-slip plane on the nominal wall surface; the
+    // prototype reached about 1 % at 20 particles across, and we measured 1.0 %. 2 % leaves room for the
+    // first-order error of the staircase-free flat wall and the pressure noise of sliding rows.
+    let s = run_case(
+        "poiseuille",
+        &[r#"setup.wall_model={"NoSlipMirror":{"beta_max":6.0}}"#],
+        "poiseuille-mirror",
+    );
+    assert_eq!(s["status"], "ok", "{s}");
+    let e = metric(&s, "velocity_l2_error");
+    assert!(e < 0.02, "L2 error {e}");
+    for sample in s["metrics"]["velocity_l2_error_at"].as_array().unwrap() {
+        assert!(sample["error"].as_f64().unwrap() < 0.02, "{sample}");
+    }
+}
+
+#[test]
+fn poiseuille_with_zero_wall_velocity_converges_at_first_order() {
+    // Zero-velocity wall and dummy particles, wall taken at the wall-particle layer: first order in the
+    // wall position. The issue expects under 3 % at 40 particles across; we measure 2.6 % (and 5.0 % at 20
+    // across, the factor 1.93 of a first-order error). Half a diffusion time is enough: the metric compares
+    // with the transient series, not the steady profile.
+    let s = run_case("poiseuille", &["spacing=0.025", "time.dt=0.0025", "time.end=10.0"], "poiseuille-40");
+    assert_eq!(s["status"], "ok", "{s}");
+    let e = metric(&s, "velocity_l2_error");
+    assert!(e < 0.03, "L2 error {e}");
+}
+
+#[test]
+fn a_blow_up_stops_the_run_and_names_step_and_particles() {
+    // A step 20 times the stable one (the scene's Courant check switched off) must end with an error that
+    // names the step and the particles, recorded in summary.json, not with NaNs in the outputs.
+    let s = run_case(
+        "hydrostatic",
+        &["time.dt=0.02", "time.max_courant=100.0", "time.end=10.0", "collision=null"],
+        "blow-up",
+    );
+    let status = s["status"].as_str().unwrap();
+    assert!(status.starts_with("error:"), "{status}");
+    assert!(status.contains("step"), "{status}");
+    assert!(status.contains("id "), "{status}");
+}
+
+#[test]
+fn same_scene_gives_the_same_numbers() {
+    let a = run_case("shear_wave", &["time.end=0.5"], "determinism-a");
+    let b = run_case("shear_wave", &["time.end=0.5"], "determinism-b");
+    assert_eq!(a["metrics"], b["metrics"]);
+}
+
+#[test]
+fn scene_errors_name_the_place_and_the_field() {
+    let err = Scene::from_ron("Scene(name: \"x\", spacing: 0.1,\n  viscosity: oops)", "bad.ron").unwrap_err();
+    assert!(err.to_string().starts_with("bad.ron:2:"), "{err}");
+    let text = std::fs::read_to_string(repo().join("cases/shear_wave.ron"))
+        .unwrap()
+        .replace("viscosity:", "viscosty:");
+    let err = Scene::from_ron(&text, "typo.ron").unwrap_err().to_string();
+    assert!(err.contains("viscosty") && err.contains("viscosity"), "{err}");
+    let scene = Scene::load(&repo().join("cases/shear_wave.ron")).unwrap();
+    let err = scene.with_overrides(&["setup.celss=10".to_string()]).unwrap_err().to_string();
+    assert!(err.contains("celss") && err.contains("cells"), "{err}");
+}
+
+#[test]
+fn unstable_time_steps_are_refused_before_the_run() {
+    let scene = Scene::load(&repo().join("cases/shear_wave.ron")).unwrap();
+    let bad = scene.clone().with_overrides(&["time.dt=0.05".to_string()]).unwrap();
+    let err = mps_driver::run::prepare(&bad).err().expect("refused").to_string();
+    assert!(err.contains("time.dt") && err.contains("diffusion number"), "{err}");
+    let bad = scene.with_overrides(&["viscosity=-1".to_string()]).unwrap();
+    let err = mps_driver::run::prepare(&bad).err().expect("refused").to_string();
+    assert!(err.contains("viscosity"), "{err}");
+}
