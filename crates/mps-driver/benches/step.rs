@@ -1,10 +1,16 @@
 //! Benchmarks of the MPS time step and its kernels on a periodic channel (periodic in x, free-slip walls
 //! top and bottom), at about 26,000 and about 100,000 particles.
 //!
-//! Run with `cargo bench -p mps-driver --bench step`. Before the criterion groups, each size prints (on
-//! stderr) a per-phase breakdown of 50 full steps from `Simulation::timings`, with PCG iterations per step
-//! and particle-steps per second, for the DIC and the Jacobi preconditioner; the solve benches print their
-//! iteration counts once per configuration. See `docs/performance.md` for the measured figures.
+//! Run with `cargo bench -p mps-driver --bench step` (about 5 minutes on 2 cores). Before its criterion
+//! benches, each size prints (on stderr) a per-phase breakdown of full steps from `Simulation::timings`,
+//! with PCG iterations per step and particle-steps per second: 50 steps with DIC and with Jacobi at 26k,
+//! 10 steps with DIC only at 100k. The solve benches print their iteration counts once per configuration.
+//! See `docs/performance.md` for the measured figures.
+//!
+//! Environment:
+//! - `MPS_BENCH_SIZES=26k` (comma-separated) runs only the named sizes (default: all);
+//! - `MPS_BENCH_FULL_BREAKDOWN=1` makes every breakdown 50 steps with both preconditioners (adds about
+//!   6 minutes at 100k).
 
 use criterion::{BatchSize, BenchmarkGroup, Criterion, SamplingMode, criterion_group, criterion_main};
 use glam::DVec2;
@@ -26,7 +32,7 @@ const LENGTH: f64 = 14.8;
 const HEIGHT: f64 = 4.2;
 /// Steps taken before anything is measured, so that the pressure and the particle order are realistic.
 const WARM_UP_STEPS: usize = 20;
-/// Steps of the per-phase breakdown.
+/// Steps of the full per-phase breakdown.
 const BREAKDOWN_STEPS: usize = 50;
 
 /// One benchmark size.
@@ -40,11 +46,14 @@ struct Size {
     dt: f64,
     /// Whether to bench the unpreconditioned solve (too slow at the large size).
     plain_cg: bool,
+    /// Steps of the per-phase breakdown, and whether it also runs with Jacobi, unless
+    /// `MPS_BENCH_FULL_BREAKDOWN` is set.
+    breakdown: (usize, bool),
 }
 
 const SIZES: [Size; 2] = [
-    Size { name: "26k", spacing: 0.05, dt: 2e-3, plain_cg: true },
-    Size { name: "100k", spacing: 0.025, dt: 1e-3, plain_cg: false },
+    Size { name: "26k", spacing: 0.05, dt: 2e-3, plain_cg: true, breakdown: (BREAKDOWN_STEPS, true) },
+    Size { name: "100k", spacing: 0.025, dt: 1e-3, plain_cg: false, breakdown: (10, false) },
 ];
 
 /// Step parameters of a submerged-cylinder-like run: no gravity, no free surface, free-slip walls.
@@ -91,14 +100,14 @@ fn simulation(size: Size, preconditioner: Preconditioner) -> Simulation {
     sim
 }
 
-/// Prints the per-phase breakdown of [`BREAKDOWN_STEPS`] full steps.
-fn breakdown(size: Size, preconditioner: Preconditioner) {
-    let mut sim = simulation(size, preconditioner);
+/// Prints the per-phase breakdown of `steps` full steps of `sim`.
+fn breakdown(size: Size, sim: &mut Simulation, steps: usize) {
+    let preconditioner = sim.parameters.pressure.solver.preconditioner;
     let n = sim.particles.len();
     sim.timings = PhaseTimes::default();
     let (mut iterations, mut max_iterations, mut extra_rebuilds, mut unconverged) = (0usize, 0usize, 0, 0);
     let start = Instant::now();
-    for _ in 0..BREAKDOWN_STEPS {
+    for _ in 0..steps {
         let report = sim.advance().expect("breakdown step");
         iterations += report.solve.iterations;
         max_iterations = max_iterations.max(report.solve.iterations);
@@ -107,7 +116,8 @@ fn breakdown(size: Size, preconditioner: Preconditioner) {
     }
     let wall = start.elapsed().as_secs_f64();
     let t = sim.timings;
-    let steps = BREAKDOWN_STEPS as f64;
+    let steps_run = steps;
+    let steps = steps as f64;
     let ms = |s: f64| 1e3 * s / steps;
     let phases = [
         ("neighbours", t.neighbours),
@@ -119,7 +129,7 @@ fn breakdown(size: Size, preconditioner: Preconditioner) {
     ];
     let sum: f64 = phases.iter().map(|(_, s)| s).sum();
     eprintln!(
-        "breakdown {} ({n} particles, {preconditioner:?}, {BREAKDOWN_STEPS} steps after {WARM_UP_STEPS}): \
+        "breakdown {} ({n} particles, {preconditioner:?}, {steps_run} steps after {WARM_UP_STEPS}): \
          {:.2} ms/step wall, {:.3e} particle-steps/s, PCG iterations mean {:.1} max {max_iterations}, \
          unconverged steps {unconverged}, extra rebuilds {extra_rebuilds}",
         size.name,
@@ -132,24 +142,24 @@ fn breakdown(size: Size, preconditioner: Preconditioner) {
     }
 }
 
+/// Ten samples, short warm-up and measurement; flat sampling (the same iteration count per sample) for
+/// benches that take tens of milliseconds or more, where criterion's linear ramp cannot fit the time.
 fn configure(group: &mut BenchmarkGroup<'_, criterion::measurement::WallTime>, slow: bool) {
     group.sample_size(10);
-    if slow {
-        group.sampling_mode(SamplingMode::Flat);
-        group.warm_up_time(Duration::from_millis(500));
-        group.measurement_time(Duration::from_secs(3));
-    } else {
-        group.sampling_mode(SamplingMode::Auto);
-        group.warm_up_time(Duration::from_millis(500));
-        group.measurement_time(Duration::from_secs(2));
-    }
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(2));
+    group.sampling_mode(if slow { SamplingMode::Flat } else { SamplingMode::Auto });
 }
 
 fn bench_size(c: &mut Criterion, size: Size) {
-    breakdown(size, Preconditioner::IncompleteCholesky);
-    breakdown(size, Preconditioner::Jacobi);
-
+    let full = std::env::var_os("MPS_BENCH_FULL_BREAKDOWN").is_some_and(|v| v != "0");
+    let (steps, with_jacobi) = if full { (BREAKDOWN_STEPS, true) } else { size.breakdown };
+    // The benched simulation is the DIC breakdown's, so that its state has run 20 + `steps` steps.
     let mut sim = simulation(size, Preconditioner::IncompleteCholesky);
+    breakdown(size, &mut sim, steps);
+    if with_jacobi {
+        breakdown(size, &mut simulation(size, Preconditioner::Jacobi), steps);
+    }
     let k = counts(&sim.particles);
     eprintln!(
         "{}: spacing {} dt {}: {} particles ({} fluid, {} wall, {} dummy)",
@@ -170,8 +180,9 @@ fn bench_size(c: &mut Criterion, size: Size) {
     list.build(&positions).expect("neighbour build");
     eprintln!("{}: mean neighbour candidates {:.1}", size.name, list.mean_candidates());
 
+    let large = sim.particles.len() > 50_000;
     let mut group = c.benchmark_group(size.name);
-    configure(&mut group, false);
+    configure(&mut group, large);
 
     group.bench_function("neighbours/rebuild", |b| {
         b.iter(|| list.build(black_box(&positions)).expect("neighbour build"))
@@ -223,6 +234,11 @@ fn bench_size(c: &mut Criterion, size: Size) {
     let x: Vec<f64> = (0..rows).map(|r| (r as f64 * 0.37).sin()).collect();
     let mut y = vec![0.0; rows];
     group.bench_function("spmv", |b| b.iter(|| system.apply(black_box(&x), &mut y)));
+    // The same product on one thread, to compare with a single-core floor.
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("thread pool");
+    group.bench_function("spmv/1-thread", |b| {
+        b.iter(|| one_thread.install(|| system.apply(black_box(&x), &mut y)))
+    });
     group.finish();
 
     let mut group = c.benchmark_group(size.name);
@@ -258,8 +274,11 @@ fn bench_size(c: &mut Criterion, size: Size) {
 
 fn benches(c: &mut Criterion) {
     eprintln!("rayon threads: {}", rayon::current_num_threads());
+    let selected = std::env::var("MPS_BENCH_SIZES").ok();
     for size in SIZES {
-        bench_size(c, size);
+        if selected.as_deref().is_none_or(|list| list.split(',').any(|s| s.trim() == size.name)) {
+            bench_size(c, size);
+        }
     }
 }
 

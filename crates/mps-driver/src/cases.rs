@@ -1,13 +1,20 @@
 //! The verification setups: how each builds its particles and what it measures.
 
-use crate::scene::{HydrostaticSetup, PoiseuilleSetup, Scene, SceneError, Setup, ShearWaveSetup};
-use crate::simulation::Simulation;
+use crate::scene::{
+    CylinderSetup, HydrostaticSetup, PoiseuilleSetup, Scene, SceneError, Setup, ShearWaveSetup, SideWalls,
+    Tunnel,
+};
+use crate::simulation::{RegionForcing, Simulation};
 use glam::DVec2;
+use mps_analysis::{Shedding, SheddingParams, force_statistics, shedding};
+use mps_conditioner::Recirculation;
 use mps_core::{Domain, ParticleKind, Particles};
 use mps_geometry::{ChannelSpec, Geometry, TankSpec, channel, ids, periodic_box, tank};
+use mps_geometry::{TunnelSpec, tunnel};
 use mps_operators::WallModel;
 use serde_json::{Map, Value, json};
 use std::f64::consts::PI;
+use std::io::Write;
 
 /// What a setup builds: the particles, the domain, the wall model of each body id and the velocity scale
 /// used by the time-step checks.
@@ -22,6 +29,10 @@ pub struct Built {
     pub velocity_scale: f64,
     /// The geometry (bodies, surfaces).
     pub geometry: Geometry,
+    /// Recirculation (tunnel scenes).
+    pub recirculation: Option<Recirculation>,
+    /// Symmetry-breaking push (cylinder scenes).
+    pub forcing: Option<RegionForcing>,
 }
 
 fn geometry_error(field: &str, e: mps_geometry::GeometryError) -> SceneError {
@@ -34,15 +45,23 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
     match &scene.setup {
         Setup::Hydrostatic(h) => {
             let wall_height = h.wall_height.unwrap_or(h.depth + 4.0 * l0);
-            let geometry = tank(&TankSpec::new(h.width, h.depth, wall_height, l0))
+            let mut geometry = tank(&TankSpec::new(h.width, h.depth, wall_height, l0))
                 .map_err(|e| geometry_error("setup", e))?;
+            if let Some(c) = h.cylinder {
+                let circle = mps_geometry::Circle::new(c.center, 0.5 * c.diameter);
+                geometry
+                    .add_body(&circle, c.construction, ids::FIRST_BODY)
+                    .map_err(|e| geometry_error("setup.cylinder", e))?;
+            }
             let g = scene.gravity.length();
             Ok(Built {
                 particles: geometry.particles.clone(),
                 domain: geometry.domain,
-                wall_models: vec![WallModel::NoSlip; 4],
+                wall_models: vec![WallModel::NoSlip; 5],
                 velocity_scale: (2.0 * g * l0).sqrt().max(1e-3),
                 geometry,
+                recirculation: None,
+                forcing: None,
             })
         }
         Setup::Poiseuille(s) => {
@@ -56,6 +75,8 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
                 wall_models: vec![s.wall_model; 2],
                 velocity_scale: u_max,
                 geometry,
+                recirculation: None,
+                forcing: None,
             })
         }
         Setup::ShearWave(s) => {
@@ -70,9 +91,98 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
                 wall_models: Vec::new(),
                 velocity_scale: s.amplitude,
                 geometry,
+                recirculation: None,
+                forcing: None,
             })
         }
+        Setup::Cylinder(c) => build_cylinder(scene, c),
     }
+}
+
+/// The tunnel specification of a cylinder setup.
+pub fn tunnel_spec(scene: &Scene, c: &CylinderSetup) -> TunnelSpec {
+    let l0 = scene.spacing;
+    let mut spec = match c.tunnel {
+        Tunnel::Paper => TunnelSpec::paper(l0),
+        Tunnel::Open => TunnelSpec::open(l0),
+        Tunnel::Custom { length, height, center } => TunnelSpec {
+            length,
+            height,
+            spacing: l0,
+            cylinder_center: center,
+            diameter: c.diameter,
+            construction: c.construction,
+        },
+    };
+    spec.diameter = c.diameter;
+    spec.construction = c.construction;
+    spec
+}
+
+fn build_cylinder(scene: &Scene, c: &CylinderSetup) -> Result<Built, SceneError> {
+    let spec = tunnel_spec(scene, c);
+    let mut geometry = tunnel(&spec).map_err(|e| geometry_error("setup.tunnel", e))?;
+    let side = match c.side_walls {
+        SideWalls::FreeSlip => WallModel::FreeSlip,
+        SideWalls::CoMoving | SideWalls::NoSlip => WallModel::NoSlip,
+    };
+    if c.side_walls == SideWalls::CoMoving {
+        geometry.set_body_velocity(ids::BOTTOM_WALL, DVec2::new(c.velocity, 0.0));
+        geometry.set_body_velocity(ids::TOP_WALL, DVec2::new(c.velocity, 0.0));
+    }
+    let mut wall_models = vec![side, side, WallModel::NoSlip, WallModel::NoSlip];
+    wall_models.push(c.body_wall);
+    let recirculation = Recirculation::new(&c.recirculation, &geometry.domain)
+        .map_err(|e| SceneError::invalid("setup.recirculation", "(conditioner)", e.to_string()))?;
+    recirculation
+        .check_time_step(scene.time.dt)
+        .map_err(|e| SceneError::invalid("time.dt", scene.time.dt, e.to_string()))?;
+    let target = recirculation.conditioner.target().max_velocity();
+    if (target - c.velocity).abs() > 1e-9 * c.velocity {
+        return Err(SceneError::invalid(
+            "setup.recirculation.conditioner.target",
+            target,
+            format!("the conditioner's target speed must equal setup.velocity = {} m/s", c.velocity),
+        ));
+    }
+    let (x0, x1) = (recirculation.conditioner.start(), recirculation.conditioner.end());
+    let (xc, yc) = (spec.cylinder_center.x, spec.cylinder_center.y);
+    let r = 0.5 * c.diameter;
+    if x1 > xc - r - 3.1 * scene.spacing && x0 < xc + r + 3.1 * scene.spacing {
+        return Err(SceneError::invalid(
+            "setup.recirculation.conditioner",
+            format!("[{x0}, {x1}]"),
+            format!(
+                "the conditioner region overlaps the cylinder [{}, {}] (plus its 3.1 l0 neighbourhood): move it upstream",
+                xc - r,
+                xc + r
+            ),
+        ));
+    }
+    let forcing = c.perturbation.map(|p| {
+        let start = p.start.unwrap_or(recirculation.warm_up.duration);
+        RegionForcing {
+            min: DVec2::new(xc + r, yc),
+            max: DVec2::new(xc + 5.0 * r, yc + c.diameter),
+            acceleration: DVec2::new(
+                0.0,
+                p.acceleration.unwrap_or(0.2 * c.velocity * c.velocity / c.diameter),
+            ),
+            start,
+            end: start + p.duration,
+        }
+    });
+    Ok(Built {
+        particles: geometry.particles.clone(),
+        domain: geometry.domain,
+        wall_models,
+        // Potential flow peaks at 2 U on the cylinder shoulders; MPS runs peak at about 5/3 U (the seed
+        // paper: "maximum velocity around 5 m/s" for U = 3 m/s).
+        velocity_scale: 5.0 / 3.0 * c.velocity,
+        geometry,
+        recirculation: Some(recirculation),
+        forcing,
+    })
 }
 
 /// Per-setup measurements, fed every step and turned into the summary's `metrics`.
@@ -85,6 +195,10 @@ pub enum Observer {
         samples: Vec<f64>,
         /// Expected pressure at the wall layer.
         expected: f64,
+        /// Force on the submerged cylinder at each sampled step (pressure + viscous).
+        forces: Vec<DVec2>,
+        /// Perimeter of the cylinder (m).
+        perimeter: f64,
     },
     /// Profile errors at the sample times.
     Poiseuille {
@@ -99,6 +213,8 @@ pub enum Observer {
         /// Next sample time index.
         next: usize,
     },
+    /// Force and probe history of a cylinder run.
+    Cylinder(Box<CylinderObserver>),
     /// Kinetic energy history.
     ShearWave {
         /// Setup.
@@ -114,11 +230,18 @@ pub enum Observer {
 
 impl Observer {
     /// The observer of a scene.
-    pub fn new(scene: &Scene) -> Self {
+    pub fn new(scene: &Scene, built: &Built) -> Self {
         match &scene.setup {
+            Setup::Cylinder(c) => Observer::Cylinder(Box::new(CylinderObserver::new(scene, c, built))),
             Setup::Hydrostatic(h) => Observer::Hydrostatic {
                 setup: *h,
                 samples: Vec::new(),
+                forces: Vec::new(),
+                perimeter: built
+                    .geometry
+                    .body(ids::FIRST_BODY)
+                    .map(|b| b.segment_lengths.iter().sum())
+                    .unwrap_or(0.0),
                 // Wall convention: the bottom wall-layer row sits at y = -l0/2, half a spacing below the
                 // wall surface y = 0; the free surface is at y = H (half a spacing above the top row).
                 expected: scene.density * scene.gravity.length() * (h.depth + 0.5 * scene.spacing),
@@ -146,9 +269,12 @@ impl Observer {
     /// Called after every step (and once before the first with the initial state).
     pub fn observe(&mut self, sim: &Simulation) {
         match self {
-            Observer::Hydrostatic { setup, samples, .. } => {
+            Observer::Hydrostatic { setup, samples, forces, perimeter, .. } => {
                 if sim.time >= setup.settle_time {
                     samples.push(bottom_pressure(sim, setup.width));
+                    if setup.cylinder.is_some() {
+                        forces.push(body_force(sim, ids::FIRST_BODY, *perimeter).total());
+                    }
                 }
             }
             Observer::Poiseuille { setup, force, viscosity, errors, next } => {
@@ -160,6 +286,23 @@ impl Observer {
                 }
             }
             Observer::ShearWave { history, .. } => history.push((sim.time, sim.kinetic_energy())),
+            Observer::Cylinder(c) => c.observe(sim),
+        }
+    }
+
+    /// Header of the per-step time series this observer writes (`forces.csv`), if any.
+    pub fn csv(&self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Observer::Cylinder(_) => Some(("forces.csv", CylinderObserver::HEADER)),
+            _ => None,
+        }
+    }
+
+    /// Writes the last observed row of the time series.
+    pub fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
+        match self {
+            Observer::Cylinder(c) => c.write_row(w),
+            _ => Ok(()),
         }
     }
 
@@ -167,7 +310,21 @@ impl Observer {
     pub fn metrics(&self, sim: &Simulation) -> Map<String, Value> {
         let mut m = Map::new();
         match self {
-            Observer::Hydrostatic { samples, expected, .. } => {
+            Observer::Hydrostatic { setup, samples, expected, forces, .. } => {
+                if let Some(c) = setup.cylinder {
+                    let n = forces.len().max(1) as f64;
+                    let mean = forces.iter().fold(DVec2::ZERO, |a, f| a + *f) / n;
+                    let buoyancy = sim.parameters.density
+                        * sim.parameters.body_acceleration.length()
+                        * PI
+                        * c.diameter
+                        * c.diameter
+                        / 4.0;
+                    m.insert("buoyancy_expected".into(), json!(buoyancy));
+                    m.insert("force_mean".into(), json!([mean.x, mean.y]));
+                    m.insert("buoyancy_error".into(), json!((mean.y - buoyancy) / buoyancy));
+                    m.insert("horizontal_force_ratio".into(), json!(mean.x / buoyancy));
+                }
                 let n = samples.len().max(1) as f64;
                 let mean = samples.iter().sum::<f64>() / n;
                 let std = (samples.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / n).sqrt();
@@ -197,6 +354,7 @@ impl Observer {
                 m.insert("decay_rate_expected".into(), json!(expected));
                 m.insert("decay_rate_error".into(), json!((rate - expected) / expected));
             }
+            Observer::Cylinder(c) => c.metrics(&mut m),
         }
         m.insert("mean_density_ratio".into(), json!(sim.mean_density_ratio()));
         m
@@ -291,5 +449,231 @@ mod tests {
             let steady = f / (2.0 * nu) * y * (w - y);
             assert!((poiseuille_velocity(y, 1e4, w, f, nu) - steady).abs() < 1e-12);
         }
+    }
+}
+
+/// Force and probe history of a cylinder run, and its analysis.
+pub struct CylinderObserver {
+    body: u32,
+    perimeter: f64,
+    diameter: f64,
+    velocity: f64,
+    density: f64,
+    viscosity: f64,
+    blockage: f64,
+    base_point: DVec2,
+    front_point: DVec2,
+    reference_point: DVec2,
+    analysis_start: f64,
+    time: Vec<f64>,
+    force_pressure: Vec<DVec2>,
+    force_viscous: Vec<DVec2>,
+    base_pressure: Vec<f64>,
+    front_pressure: Vec<f64>,
+    reference_pressure: Vec<f64>,
+}
+
+impl CylinderObserver {
+    const HEADER: &'static str =
+        "time,fx,fy,cd,cl,cd_pressure,cd_viscous,cl_pressure,cl_viscous,p_base,p_front,p_reference";
+
+    fn new(scene: &Scene, c: &CylinderSetup, built: &Built) -> Self {
+        let spec = tunnel_spec(scene, c);
+        let body = built.geometry.body(ids::FIRST_BODY).expect("the tunnel has its cylinder");
+        let warm_up = built.recirculation.map(|r| r.warm_up.duration).unwrap_or(0.0);
+        Self {
+            body: ids::FIRST_BODY,
+            perimeter: body.segment_lengths.iter().sum(),
+            diameter: c.diameter,
+            velocity: c.velocity,
+            density: scene.density,
+            viscosity: scene.viscosity,
+            blockage: spec.blockage(),
+            base_point: body.base_point,
+            front_point: body.front_point,
+            // Free-stream reference: 3 D upstream of the centre on the centre line, where potential flow
+            // gives Cp = 1 - (1 - (R/x)^2)^2 = 0.055.
+            reference_point: spec.cylinder_center - DVec2::new(3.0 * c.diameter, 0.0),
+            analysis_start: c.analysis_start.unwrap_or(warm_up + 15.0 * c.diameter / c.velocity),
+            time: Vec::new(),
+            force_pressure: Vec::new(),
+            force_viscous: Vec::new(),
+            base_pressure: Vec::new(),
+            front_pressure: Vec::new(),
+            reference_pressure: Vec::new(),
+        }
+    }
+
+    fn dynamic_pressure(&self) -> f64 {
+        0.5 * self.density * self.velocity * self.velocity
+    }
+
+    fn observe(&mut self, sim: &Simulation) {
+        let f = body_force(sim, self.body, self.perimeter);
+        self.time.push(sim.time);
+        self.force_pressure.push(f.pressure);
+        self.force_viscous.push(f.viscous);
+        self.base_pressure.push(probe_pressure(sim, self.base_point));
+        self.front_pressure.push(probe_pressure(sim, self.front_point));
+        self.reference_pressure.push(probe_pressure(sim, self.reference_point));
+    }
+
+    fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
+        let k = self.time.len() - 1;
+        let scale = 1.0 / (self.dynamic_pressure() * self.diameter);
+        let (p, v) = (self.force_pressure[k], self.force_viscous[k]);
+        let total = p + v;
+        writeln!(
+            w,
+            "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+            self.time[k],
+            total.x,
+            total.y,
+            total.x * scale,
+            total.y * scale,
+            p.x * scale,
+            v.x * scale,
+            p.y * scale,
+            v.y * scale,
+            self.base_pressure[k],
+            self.front_pressure[k],
+            self.reference_pressure[k]
+        )
+    }
+
+    fn metrics(&self, m: &mut Map<String, Value>) {
+        let q = self.dynamic_pressure();
+        let scale = 1.0 / (q * self.diameter);
+        let keep: Vec<usize> =
+            (0..self.time.len()).filter(|&k| self.time[k] >= self.analysis_start).collect();
+        m.insert("blockage".into(), json!(self.blockage));
+        m.insert("reynolds".into(), json!(self.velocity * self.diameter / self.viscosity));
+        m.insert("analysis_start".into(), json!(self.analysis_start));
+        if keep.len() < 16 {
+            m.insert(
+                "analysis_error".into(),
+                json!(format!(
+                    "the run ended at t = {:.3} s, before or just after the analysis start {:.3} s: run longer",
+                    self.time.last().copied().unwrap_or(0.0),
+                    self.analysis_start
+                )),
+            );
+            return;
+        }
+        let t: Vec<f64> = keep.iter().map(|&k| self.time[k]).collect();
+        let cd: Vec<f64> =
+            keep.iter().map(|&k| (self.force_pressure[k] + self.force_viscous[k]).x * scale).collect();
+        let cl: Vec<f64> =
+            keep.iter().map(|&k| (self.force_pressure[k] + self.force_viscous[k]).y * scale).collect();
+        let mean = |v: &mut dyn Iterator<Item = f64>| {
+            let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+            s / n.max(1) as f64
+        };
+        m.insert(
+            "cd_pressure".into(),
+            json!(mean(&mut keep.iter().map(|&k| self.force_pressure[k].x * scale))),
+        );
+        m.insert(
+            "cd_viscous".into(),
+            json!(mean(&mut keep.iter().map(|&k| self.force_viscous[k].x * scale))),
+        );
+        let base: Vec<f64> = keep.iter().map(|&k| self.base_pressure[k]).collect();
+        let base_mean = mean(&mut base.iter().copied());
+        let base_std = (mean(&mut base.iter().map(|p| (p - base_mean).powi(2)))).sqrt();
+        let reference_mean = mean(&mut keep.iter().map(|&k| self.reference_pressure[k]));
+        m.insert("base_pressure_mean".into(), json!(base_mean));
+        m.insert("base_pressure_std".into(), json!(base_std));
+        m.insert("base_pressure_coefficient".into(), json!((base_mean - reference_mean) / q));
+        m.insert(
+            "front_pressure_coefficient".into(),
+            json!((mean(&mut keep.iter().map(|&k| self.front_pressure[k])) - reference_mean) / q),
+        );
+        let params = SheddingParams::new(self.diameter, self.velocity);
+        match force_statistics(&t, &cd, &cl, &params) {
+            Ok(s) => {
+                m.insert("cd_mean".into(), json!(s.cd_mean));
+                m.insert("cd_std".into(), json!(s.cd_std));
+                m.insert("cl_mean".into(), json!(s.cl_mean));
+                m.insert("cl_rms".into(), json!(s.cl_rms));
+                m.insert("cl_amplitude".into(), json!(s.cl_amplitude));
+            }
+            Err(e) => {
+                m.insert("cd_mean".into(), json!(mean(&mut cd.iter().copied())));
+                m.insert("statistics_error".into(), json!(e.to_string()));
+            }
+        }
+        match shedding(&t, &cl, &params) {
+            Ok(Shedding::Periodic(r)) => {
+                m.insert("shedding".into(), json!("periodic"));
+                m.insert("strouhal".into(), json!(r.strouhal));
+                m.insert("strouhal_zero_crossing".into(), json!(r.strouhal_zero_crossing));
+                m.insert("shedding_cycles".into(), json!(r.cycles));
+            }
+            Ok(Shedding::Steady { lift_rms }) => {
+                m.insert("shedding".into(), json!("steady"));
+                m.insert("strouhal".into(), Value::Null);
+                m.insert("shedding_cycles".into(), json!(0.0));
+                m.insert("steady_lift_rms".into(), json!(lift_rms));
+            }
+            Err(e) => {
+                m.insert("shedding".into(), json!("undetermined"));
+                m.insert("strouhal".into(), Value::Null);
+                m.insert("analysis_error".into(), json!(e.to_string()));
+            }
+        }
+    }
+}
+
+/// Pressure at a point: the weight-averaged pressure of the fluid and wall particles within the gradient
+/// radius (a Shepard interpolation with the MPS weight). O(N): three probes a step cost far less than the
+/// pressure solve.
+fn probe_pressure(sim: &Simulation, point: DVec2) -> f64 {
+    let re = sim.constants.gradient_radius;
+    let p = &sim.particles;
+    let domain = sim.domain;
+    let (sum, weight_sum) = mps_core::deterministic_sum(p.len(), |i| {
+        if !p.kind[i].has_pressure() {
+            return Pair(0.0, 0.0);
+        }
+        let r = domain.minimum_image(p.position[i] - point).length();
+        let w = mps_core::weight(r.max(1e-3 * re), re);
+        Pair(w * p.pressure[i], w)
+    })
+    .into();
+    if weight_sum > 0.0 { sum / weight_sum } else { f64::NAN }
+}
+
+#[derive(Clone, Copy, Default)]
+struct Pair(f64, f64);
+impl std::ops::Add for Pair {
+    type Output = Pair;
+    fn add(self, o: Pair) -> Pair {
+        Pair(self.0 + o.0, self.1 + o.1)
+    }
+}
+impl From<Pair> for (f64, f64) {
+    fn from(p: Pair) -> (f64, f64) {
+        (p.0, p.1)
+    }
+}
+
+/// Force on a body: the pressure part as the surface integral of the interpolated wall pressure, the
+/// viscous part as the reaction of the (antisymmetric) viscous pair terms.
+fn body_force(sim: &Simulation, body: u32, perimeter: f64) -> mps_operators::BodyForce {
+    let ops = sim.operators();
+    let boundary = sim.boundary();
+    let pairs = ops.body_force(
+        body,
+        &sim.particles.pressure,
+        sim.minimum_pressure(),
+        sim.parameters.pressure.gradient,
+        &sim.particles.velocity,
+        &boundary,
+        sim.parameters.density,
+        sim.parameters.viscosity,
+    );
+    mps_operators::BodyForce {
+        pressure: ops.surface_pressure_force(body, &sim.particles.pressure, &boundary, perimeter),
+        viscous: pairs.viscous,
     }
 }

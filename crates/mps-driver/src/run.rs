@@ -138,8 +138,9 @@ pub struct Prepared {
 
 /// Builds and checks everything for a scene.
 pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
-    let built = build(scene)?;
+    let mut built = build(scene)?;
     validate(scene, built.velocity_scale)?;
+    let observer = Observer::new(scene, &built);
     let k = counts(&built.particles);
     let counts = Counts { fluid: k.fluid, wall: k.wall, dummy: k.dummy, total: k.total };
     let constants = ReferenceConstants::from_lattice(scene.spacing, scene.kernel);
@@ -151,12 +152,19 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
         pressure: scene.pressure,
         free_surface_threshold: scene.free_surface.map(|f| f.threshold),
         collision: scene.collision,
-        wall_models: built.wall_models.into(),
+        wall_models: std::mem::take(&mut built.wall_models).into(),
         numerics: scene.numerics,
     };
-    let simulation = Simulation::new(built.particles, built.domain, constants, parameters, None)
-        .map_err(|e| SceneError::invalid("setup", "(initial state)", e.to_string()))?;
-    Ok(Prepared { simulation, observer: Observer::new(scene), counts })
+    let mut simulation = Simulation::new(
+        std::mem::take(&mut built.particles),
+        built.domain,
+        constants,
+        parameters,
+        built.recirculation,
+    )
+    .map_err(|e| SceneError::invalid("setup", "(initial state)", e.to_string()))?;
+    simulation.forcing = built.forcing;
+    Ok(Prepared { simulation, observer, counts })
 }
 
 /// Runs a scene into `out`, writing `summary.json` (also on failure), `series.csv` and `scene.ron`.
@@ -196,6 +204,16 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         series,
         "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions"
     )?;
+    let mut observer_csv = match observer.csv() {
+        Some((file, header)) => {
+            let mut w = BufWriter::new(
+                File::create(out.join(file)).with_context(|| format!("cannot create {file}"))?,
+            );
+            writeln!(w, "{header}")?;
+            Some(w)
+        }
+        None => None,
+    };
     observer.observe(&simulation);
 
     let steps_total = (scene.time.end / scene.time.dt).round() as u64;
@@ -220,6 +238,9 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
             summary.pressure_unconverged_steps += 1;
         }
         observer.observe(&simulation);
+        if let Some(w) = observer_csv.as_mut() {
+            observer.write_row(w)?;
+        }
         if simulation.step % scene.output.series_every.max(1) as u64 == 0 {
             writeln!(
                 series,
@@ -236,6 +257,9 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         }
         if simulation.step % scene.output.flush_every.max(1) as u64 == 0 {
             series.flush()?;
+            if let Some(w) = observer_csv.as_mut() {
+                w.flush()?;
+            }
         }
         if options.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
             last_progress = Instant::now();
@@ -254,6 +278,9 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         }
     };
     series.flush()?;
+    if let Some(w) = observer_csv.as_mut() {
+        w.flush()?;
+    }
     let wall = start.elapsed().as_secs_f64();
     summary.steps = simulation.step;
     summary.simulated_time = simulation.time;

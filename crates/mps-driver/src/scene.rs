@@ -223,6 +223,101 @@ pub enum Setup {
     Poiseuille(PoiseuilleSetup),
     /// Decaying shear wave `u = U sin(2 pi y / L)` in a doubly periodic box. Metric `decay_rate_error`.
     ShearWave(ShearWaveSetup),
+    /// Flow past a fixed circular cylinder in a recirculation tunnel (seed paper sections 3-4). Metrics
+    /// `strouhal`, `cd_mean`, `cl_rms`, `cl_amplitude`, the pressure and viscous drag parts and the base
+    /// pressure.
+    Cylinder(CylinderSetup),
+}
+
+/// The tunnel around the cylinder.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Tunnel {
+    /// The seed paper's closed channel, inferred from Table 1: 14.8 m x 4.2 m, cylinder at (5.5, 2.1),
+    /// blockage 0.238 (see `mps_geometry::TunnelSpec::paper`).
+    Paper,
+    /// Low-blockage tunnel: 20 m x 10 m, cylinder at (6, 5), blockage 0.1.
+    Open,
+    /// Any channel.
+    Custom {
+        /// Period in x (m), a multiple of `spacing`.
+        length: f64,
+        /// Wall-to-wall height (m), a multiple of `spacing`.
+        height: f64,
+        /// Cylinder centre (m).
+        center: DVec2,
+    },
+}
+
+/// Side (top and bottom) wall treatment of the tunnel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SideWalls {
+    /// No shear: no boundary layer grows against the uniform stream (default).
+    #[default]
+    FreeSlip,
+    /// No-slip walls moving with the stream at `U`: no shear against the uniform stream either, and the
+    /// confinement of a towing tank.
+    CoMoving,
+    /// Fixed no-slip walls (a closed channel with growing boundary layers).
+    NoSlip,
+}
+
+/// A transverse push in the near wake that breaks the symmetry of the start so that shedding begins within
+/// a few `D/U` instead of tens. It acts on the fluid in `[xc + D/2, xc + 5D/2] x [yc, yc + D]` (upper half
+/// only) for `duration` seconds from `start`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Perturbation {
+    /// Start time (s). Default: the end of the warm-up.
+    #[serde(default)]
+    pub start: Option<f64>,
+    /// Duration (s). Default 1.
+    #[serde(default = "one")]
+    pub duration: f64,
+    /// Transverse acceleration (m/s^2). Default `0.2 U^2 / D`.
+    #[serde(default)]
+    pub acceleration: Option<f64>,
+}
+
+/// Flow past a circular cylinder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSetup {
+    /// The tunnel. Default `Paper`.
+    #[serde(default = "default_tunnel")]
+    pub tunnel: Tunnel,
+    /// Cylinder diameter `D` (m). Default 1.
+    #[serde(default = "one")]
+    pub diameter: f64,
+    /// Free-stream speed `U` (m/s): the conditioner's target and the warm-up cap. Default 3. `Re = U D /
+    /// viscosity`.
+    #[serde(default = "three")]
+    pub velocity: f64,
+    /// How the cylinder's particles are laid. Default lattice cut (as the paper's code).
+    #[serde(default)]
+    pub construction: mps_geometry::BodyConstruction,
+    /// Tunnel side walls. Default `FreeSlip`.
+    #[serde(default)]
+    pub side_walls: SideWalls,
+    /// Wall-velocity model of the cylinder surface. Default `NoSlip`.
+    #[serde(default)]
+    pub body_wall: WallModel,
+    /// Flow conditioner and warm-up (paper Eqs. 10-13, section 3.3). The target profile defaults to a
+    /// uniform 3 m/s; keep it equal to `velocity`.
+    pub recirculation: mps_conditioner::RecirculationConfig,
+    /// Symmetry-breaking push; `None` (default) starts symmetric as the paper did.
+    #[serde(default)]
+    pub perturbation: Option<Perturbation>,
+    /// Start of the force analysis (s): everything before is transient. Default: the warm-up duration plus
+    /// `15 D / U`.
+    #[serde(default)]
+    pub analysis_start: Option<f64>,
+}
+
+fn default_tunnel() -> Tunnel {
+    Tunnel::Paper
+}
+fn three() -> f64 {
+    3.0
 }
 
 /// Hydrostatic tank.
@@ -239,6 +334,23 @@ pub struct HydrostaticSetup {
     /// Start of the averaging window (s): the pressure is averaged from here to the end. Default 1.0.
     #[serde(default = "one")]
     pub settle_time: f64,
+    /// A fixed cylinder held in the water (the buoyancy check of the force evaluation); `None` (default)
+    /// for the plain column. Metric `buoyancy_error` against `rho g pi D^2 / 4`.
+    #[serde(default)]
+    pub cylinder: Option<SubmergedCylinder>,
+}
+
+/// A cylinder held at rest in the tank.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubmergedCylinder {
+    /// Centre (m); the tank's bottom surface is y = 0 and its left wall surface x = 0.
+    pub center: DVec2,
+    /// Diameter (m).
+    pub diameter: f64,
+    /// How its particles are laid. Default lattice cut.
+    #[serde(default)]
+    pub construction: mps_geometry::BodyConstruction,
 }
 
 fn one() -> f64 {

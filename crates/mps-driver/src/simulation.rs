@@ -104,6 +104,22 @@ pub struct StepReport {
     pub extra_rebuilds: usize,
 }
 
+/// A uniform acceleration on the fluid inside a box during a time window (the symmetry-breaking push of
+/// the cylinder scenes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegionForcing {
+    /// Lower corner of the box (m).
+    pub min: DVec2,
+    /// Upper corner of the box (m).
+    pub max: DVec2,
+    /// Acceleration (m/s^2).
+    pub acceleration: DVec2,
+    /// Window start (s).
+    pub start: f64,
+    /// Window end (s).
+    pub end: f64,
+}
+
 /// A running simulation: particles, the neighbour list, the pressure system and every scratch buffer.
 pub struct Simulation {
     /// Particle state.
@@ -116,6 +132,8 @@ pub struct Simulation {
     pub parameters: StepParameters,
     /// Recirculation (flow conditioner and warm-up), for tunnel scenes.
     pub recirculation: Option<Recirculation>,
+    /// Extra forcing in a region, if any.
+    pub forcing: Option<RegionForcing>,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
@@ -160,6 +178,7 @@ impl Simulation {
             constants,
             parameters,
             recirculation,
+            forcing: None,
             time: 0.0,
             step: 0,
             timings: PhaseTimes::default(),
@@ -273,6 +292,16 @@ impl Simulation {
                     &self.particles.kind,
                     acc,
                 );
+            }
+            if let Some(f) = self.forcing.filter(|f| self.time >= f.start && self.time < f.end) {
+                let x = &self.particles.position;
+                let kinds = &self.particles.kind;
+                acc.par_iter_mut().enumerate().for_each(|(i, a)| {
+                    let p = x[i];
+                    if kinds[i] == ParticleKind::Fluid && p.cmpge(f.min).all() && p.cmplt(f.max).all() {
+                        *a += f.acceleration;
+                    }
+                });
             }
         }
         let domain = self.domain;

@@ -85,7 +85,9 @@ impl std::ops::Add for BodyForce {
 
 impl Operators<'_> {
     /// Force of the fluid on body `body_id` as the reaction of the pair terms the fluid actually feels
-    /// (momentum consistent: what the body pushes into the fluid it receives back):
+    /// (what the body pushes into the fluid it receives back). Exact for the antisymmetric viscous part;
+    /// the pressure part is only meaningful for an antisymmetric gradient form (see
+    /// [`Operators::surface_pressure_force`] for the pressure force the driver reports):
     /// `F = -sum_{i fluid} m_i sum_{j in body} (a^p_{i<-j} + a^nu_{i<-j})` with `m_i = rho l0^2`,
     /// `a^p_{i<-j} = -(1/rho)(d/n0) pair(P) r_ij w / r^2` (the same pair form as the motion) and
     /// `a^nu_{i<-j} = nu (2d/(n0 lambda)) (u_j,eff - u_i) w`. Summed in a fixed order (deterministic).
@@ -130,5 +132,61 @@ impl Operators<'_> {
             }
             f
         })
+    }
+}
+
+impl Operators<'_> {
+    /// Pressure force per unit span on body `body_id` (N/m) as the surface integral
+    /// `F = -sum_w P_s(w) n_w ds`, over the body's first-layer wall particles `w`, with `ds = perimeter /
+    /// (number of wall particles)` and `P_s(w)` the pressure interpolated to the surface point
+    /// `x_w + depth_w n_w` (a Shepard average with the MPS weight over the fluid and wall particles within
+    /// the gradient radius of `w`).
+    ///
+    /// Why not the pair reaction of the minimum-pressure gradient: its pair terms are differences
+    /// `P_j - P_hat_i`, not pressures, so the body would feel only the local pressure *variation* (a
+    /// submerged body would lose almost all of its buoyancy). The viscous pair terms are antisymmetric and
+    /// stay in [`Operators::body_force`].
+    pub fn surface_pressure_force(
+        &self,
+        body_id: u32,
+        pressure: &[f64],
+        boundary: &Boundary<'_>,
+        perimeter: f64,
+    ) -> DVec2 {
+        let re = self.constants.gradient_radius;
+        let is_wall = |i: usize| self.kinds[i] == ParticleKind::Wall && boundary.body[i] == body_id;
+        let count = mps_core::deterministic_sum(self.positions.len(), |i| usize::from(is_wall(i)));
+        if count == 0 {
+            return DVec2::ZERO;
+        }
+        let ds = perimeter / count as f64;
+        let sum = mps_core::deterministic_sum(self.positions.len(), |w| {
+            if !is_wall(w) {
+                return DVec2::ZERO;
+            }
+            let surface = boundary.depth[w] * boundary.normal[w];
+            let mut acc = 0.0;
+            let mut wsum = 0.0;
+            let own = weight(surface.length().max(1e-6 * re), re);
+            acc += own * pressure[w];
+            wsum += own;
+            // The surface point lies `depth` outside the wall particle: search that much further.
+            let reach = (re + surface.length()).min(self.neighbours.radius());
+            for nb in self.neighbours.neighbours(w, self.positions, reach) {
+                if !self.kinds[nb.j].has_pressure() {
+                    continue;
+                }
+                let r = (nb.displacement - surface).length();
+                if r >= re {
+                    continue;
+                }
+                let wt = weight(r.max(1e-6 * re), re);
+                acc += wt * pressure[nb.j];
+                wsum += wt;
+            }
+            let p_surface = if wsum > 0.0 { acc / wsum } else { pressure[w] };
+            -p_surface * boundary.normal[w] * ds
+        });
+        sum
     }
 }
