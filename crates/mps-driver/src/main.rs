@@ -1,9 +1,14 @@
-//! Command-line driver: `mps-driver run SCENE --out DIR`.
+//! Command-line driver. With no arguments it runs the embedded default scene (`cases/cylinder.ron`: a
+//! cylinder at Re = 100, D/dp = 10, in the paper's tunnel).
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use mps_driver::scene::Setup;
 use mps_driver::{RunOptions, Scene, run};
 use std::path::PathBuf;
+
+/// The default scene, compiled in so that `cargo run -p mps-driver` needs no arguments.
+const DEFAULT_SCENE: &str = include_str!("../../../cases/cylinder.ron");
 
 #[derive(Parser)]
 #[command(name = "mps-driver", version, about = "MPS particle simulation of flows around bodies")]
@@ -16,41 +21,142 @@ struct Cli {
 enum Command {
     /// Run a scene.
     Run {
-        /// Scene file (RON).
-        scene: PathBuf,
+        #[command(flatten)]
+        scene: SceneArgs,
         /// Output folder (default results/NAME).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override a scene field: --set path.to.field=value (repeatable).
-        #[arg(long = "set", value_name = "PATH=VALUE")]
-        set: Vec<String>,
         /// No progress output.
         #[arg(long)]
         quiet: bool,
     },
+    /// Check a scene without running it and print what the run will be.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// Scene file (RON); the embedded default cylinder scene if left out.
+    scene: Option<PathBuf>,
+    /// Override a scene field: --set path.to.field=value (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Cylinder scenes: Reynolds number U D / nu (sets the viscosity).
+    #[arg(long)]
+    reynolds: Option<f64>,
+    /// Cylinder scenes: resolution D / dp (sets the spacing and scales time.dt with it, keeping the
+    /// Courant number).
+    #[arg(long)]
+    resolution: Option<f64>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<Scene> {
+        let mut scene = match &self.scene {
+            Some(path) => Scene::load(path)?,
+            None => Scene::from_ron(DEFAULT_SCENE, "cases/cylinder.ron (embedded)")?,
+        };
+        if self.reynolds.is_some() || self.resolution.is_some() {
+            let Setup::Cylinder(c) = &scene.setup else {
+                anyhow::bail!("--reynolds and --resolution apply to cylinder scenes only");
+            };
+            let (d, u) = (c.diameter, c.velocity);
+            if let Some(re) = self.reynolds {
+                anyhow::ensure!(re > 0.0, "--reynolds {re}: must be positive");
+                scene.viscosity = u * d / re;
+            }
+            if let Some(n) = self.resolution {
+                anyhow::ensure!(n > 0.0, "--resolution {n}: must be positive");
+                let spacing = d / n;
+                scene.time.dt *= spacing / scene.spacing;
+                scene.spacing = spacing;
+            }
+        }
+        Ok(scene.with_overrides(&self.set)?)
+    }
 }
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
-    match cli.command {
-        Some(Command::Run { scene, out, set, quiet }) => {
-            let scene = Scene::load(&scene)?.with_overrides(&set)?;
+    let command = cli.command.unwrap_or(Command::Run {
+        scene: SceneArgs { scene: None, set: Vec::new(), reynolds: None, resolution: None },
+        out: None,
+        quiet: false,
+    });
+    match command {
+        Command::Run { scene, out, quiet } => {
+            let scene = scene.load()?;
             let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
             let summary = run(&scene, &out, &RunOptions { progress: !quiet, interrupt: None })
                 .with_context(|| format!("run of {} failed", scene.name))?;
             println!(
-                "{}: status {}, {} steps in {:.1} s",
-                scene.name, summary.status, summary.steps, summary.wall_seconds
+                "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
+                scene.name, summary.status, summary.steps, summary.simulated_time, summary.wall_seconds
             );
-            println!("metrics: {}", serde_json::to_string_pretty(&summary.metrics)?);
-            println!("outputs in {}", out.display());
+            let m = &summary.metrics;
+            if m.contains_key("strouhal") {
+                let f = |k: &str| m.get(k).and_then(|v| v.as_f64()).map_or("n/a".to_string(), |v| format!("{v:.4}"));
+                println!(
+                    "Re = {}  St = {}  Cd = {}  Cl rms = {}  Cl amplitude = {}",
+                    f("reynolds"),
+                    f("strouhal"),
+                    f("cd_mean"),
+                    f("cl_rms"),
+                    f("cl_amplitude")
+                );
+                if let Some(e) = m.get("analysis_error") {
+                    println!("analysis: {e}");
+                }
+            } else {
+                println!("metrics: {}", serde_json::to_string_pretty(m)?);
+            }
+            println!("outputs in {} (summary.json, series.csv, forces.csv for bodies)", out.display());
             if summary.status != "ok" {
                 std::process::exit(1);
             }
             Ok(())
         }
-        None => {
-            anyhow::bail!("no default scene yet: use `mps-driver run cases/NAME.ron`");
+        Command::Check { scene } => {
+            let scene = scene.load()?;
+            let prepared = mps_driver::run::prepare(&scene)?;
+            let c = prepared.counts;
+            let l0 = scene.spacing;
+            println!("scene {}: OK", scene.name);
+            println!("particles: {} fluid, {} wall, {} dummy ({} total)", c.fluid, c.wall, c.dummy, c.total);
+            println!(
+                "spacing {l0} m, dt {} s, end {} s ({} steps)",
+                scene.time.dt,
+                scene.time.end,
+                (scene.time.end / scene.time.dt).round()
+            );
+            println!(
+                "diffusion number nu dt / l0^2 = {:.4} (limit {})",
+                scene.viscosity * scene.time.dt / (l0 * l0),
+                scene.time.max_diffusion_number
+            );
+            if let Setup::Cylinder(cyl) = &scene.setup {
+                println!("Re = U D / nu = {:.1}", cyl.velocity * cyl.diameter / scene.viscosity);
+                println!(
+                    "Courant number at 5/3 U: {:.3} (limit {})",
+                    5.0 / 3.0 * cyl.velocity * scene.time.dt / l0,
+                    scene.time.max_courant
+                );
+                let r = prepared.simulation.recirculation.expect("cylinder scenes have a conditioner");
+                println!(
+                    "conditioner [{}, {}] m, intensity {} 1/s; warm-up {:.2} m/s^2 for {:.2} s",
+                    r.conditioner.start(),
+                    r.conditioner.end(),
+                    r.conditioner.intensity(),
+                    r.warm_up.acceleration,
+                    r.warm_up.duration
+                );
+            }
+            let memory = c.total as f64 * 1.2e3;
+            println!("memory estimate: {:.0} MB", memory / 1e6);
+            Ok(())
         }
     }
 }

@@ -2,7 +2,6 @@
 
 use crate::PressureError;
 use crate::system::project_out_mean;
-use mps_core::deterministic_sum;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
@@ -68,7 +67,7 @@ pub(crate) fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
     let indptr = indptr.raw_storage();
     let indices = a.indices();
     let data = a.data();
-    y.par_iter_mut().enumerate().with_min_len(1024).for_each(|(r, yr)| {
+    y.par_iter_mut().enumerate().with_min_len(4096).for_each(|(r, yr)| {
         let mut s = 0.0;
         for k in indptr[r]..indptr[r + 1] {
             s += data[k] * x[indices[k]];
@@ -77,8 +76,9 @@ pub(crate) fn spmv(a: &CsMat<f64>, x: &[f64], y: &mut [f64]) {
     });
 }
 
+/// Serial dot product (deterministic; at solver sizes faster than a parallel one on 2 cores).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    deterministic_sum(a.len(), |i| a[i] * b[i])
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 impl Pcg {
@@ -101,8 +101,8 @@ impl Pcg {
             Preconditioner::IncompleteCholesky => {
                 // d_r = a_rr - sum_{k<r} a_rk^2 / d_k, stored as 1/d_r.
                 self.inverse_diagonal.resize(n, 0.0);
-                let mut d = vec![0.0; 0];
-                std::mem::swap(&mut d, &mut self.q);
+                // The work vector q doubles as the running pivots (it is overwritten before use in solve).
+                let mut d = std::mem::take(&mut self.q);
                 d.clear();
                 d.extend(self.diagonal_position.iter().map(|&k| data[k]));
                 for r in 0..n {
@@ -126,17 +126,18 @@ impl Pcg {
         }
     }
 
-    /// `z = M^-1 r`.
-    fn precondition(&mut self, a: &CsMat<f64>, kind: Preconditioner) {
+    /// `z = M^-1 r`; returns `r . z`.
+    fn precondition(&mut self, a: &CsMat<f64>, kind: Preconditioner) -> f64 {
         let n = a.rows();
         match kind {
             Preconditioner::None | Preconditioner::Jacobi => {
-                let inv = &self.inverse_diagonal;
-                self.z
-                    .par_iter_mut()
-                    .zip(self.r.par_iter())
-                    .enumerate()
-                    .for_each(|(i, (z, r))| *z = r * inv[i]);
+                let mut rz = 0.0;
+                for i in 0..n {
+                    let z = self.r[i] * self.inverse_diagonal[i];
+                    self.z[i] = z;
+                    rz += self.r[i] * z;
+                }
+                rz
             }
             Preconditioner::IncompleteCholesky => {
                 let indptr = a.indptr();
@@ -161,6 +162,7 @@ impl Pcg {
                     }
                     z[row] -= s * inv[row];
                 }
+                dot(&self.r, &self.z)
             }
         }
     }
@@ -173,6 +175,8 @@ impl Pcg {
         singular: bool,
         settings: &SolverSettings,
     ) -> Result<SolveReport, PressureError> {
+        // Vector kernels are serial and fused: at 1e4-1e5 unknowns a rayon fork-join per vector operation
+        // costs more than the operation on 2 cores; only the matrix-vector product is parallel.
         let n = b.len();
         for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
             v.clear();
@@ -184,9 +188,10 @@ impl Pcg {
             return Ok(SolveReport { iterations: 0, relative_residual: 0.0, converged: true });
         }
         self.setup_preconditioner(a, settings.preconditioner);
-        // r = b - A x
         spmv(a, x, &mut self.q);
-        self.r.par_iter_mut().enumerate().for_each(|(i, r)| *r = b[i] - self.q[i]);
+        for i in 0..n {
+            self.r[i] = b[i] - self.q[i];
+        }
         if singular {
             project_out_mean(&mut self.r);
         }
@@ -194,9 +199,8 @@ impl Pcg {
         if residual <= settings.tolerance {
             return Ok(SolveReport { iterations: 0, relative_residual: residual, converged: true });
         }
-        self.precondition(a, settings.preconditioner);
+        let mut rz = self.precondition(a, settings.preconditioner);
         self.p.copy_from_slice(&self.z);
-        let mut rz = dot(&self.r, &self.z);
         for iteration in 1..=settings.max_iterations {
             spmv(a, &self.p, &mut self.q);
             let pq = dot(&self.p, &self.q);
@@ -204,12 +208,25 @@ impl Pcg {
             if !alpha.is_finite() {
                 return Err(PressureError::Diverged { iteration, residual });
             }
-            x.par_iter_mut().zip(self.p.par_iter()).for_each(|(x, p)| *x += alpha * p);
-            self.r.par_iter_mut().zip(self.q.par_iter()).for_each(|(r, q)| *r -= alpha * q);
-            if singular {
-                project_out_mean(&mut self.r);
+            let mut rr = 0.0;
+            let mut r_sum = 0.0;
+            for i in 0..n {
+                x[i] += alpha * self.p[i];
+                let r = self.r[i] - alpha * self.q[i];
+                self.r[i] = r;
+                rr += r * r;
+                r_sum += r;
             }
-            residual = dot(&self.r, &self.r).sqrt() / b_norm;
+            if singular {
+                // Keep the residual in the range of the matrix (orthogonal to the constant).
+                let mean = r_sum / n as f64;
+                rr = 0.0;
+                for r in self.r.iter_mut() {
+                    *r -= mean;
+                    rr += *r * *r;
+                }
+            }
+            residual = rr.sqrt() / b_norm;
             if !residual.is_finite() {
                 return Err(PressureError::Diverged { iteration, residual });
             }
@@ -217,17 +234,14 @@ impl Pcg {
                 if singular {
                     project_out_mean(x);
                 }
-                return Ok(SolveReport {
-                    iterations: iteration,
-                    relative_residual: residual,
-                    converged: true,
-                });
+                return Ok(SolveReport { iterations: iteration, relative_residual: residual, converged: true });
             }
-            self.precondition(a, settings.preconditioner);
-            let rz_new = dot(&self.r, &self.z);
+            let rz_new = self.precondition(a, settings.preconditioner);
             let beta = rz_new / rz;
             rz = rz_new;
-            self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, z)| *p = z + beta * *p);
+            for i in 0..n {
+                self.p[i] = self.z[i] + beta * self.p[i];
+            }
         }
         if singular {
             project_out_mean(x);

@@ -302,7 +302,6 @@ pub(crate) fn project_out_mean(v: &mut [f64]) {
     if v.is_empty() {
         return;
     }
-    let n = v.len();
-    let mean = mps_core::deterministic_sum(n, |i| v[i]) / n as f64;
-    v.par_iter_mut().for_each(|x| *x -= mean);
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter_mut().for_each(|x| *x -= mean);
 }
