@@ -132,3 +132,56 @@ fn unstable_time_steps_are_refused_before_the_run() {
     let err = mps_driver::run::prepare(&bad).err().expect("refused").to_string();
     assert!(err.contains("viscosity"), "{err}");
 }
+
+fn run_scene_file(path: &Path, overrides: &[&str], tag: &str) -> (Value, PathBuf) {
+    let scene = Scene::load(path)
+        .unwrap()
+        .with_overrides(&overrides.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+        .unwrap();
+    let out = scratch(tag);
+    run(&scene, &out, &RunOptions::default()).unwrap();
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    (serde_json::from_str(&text).unwrap(), out)
+}
+
+#[test]
+fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
+    // 2000 steps at U = 3 m/s through an 8 m period: every particle is re-injected at the inlet several
+    // times. Nothing may be lost, nothing may enter the body, and forces.csv has one row a step.
+    let (s, out) = run_scene_file(&repo().join("tests/scenes/small_tunnel.ron"), &[], "tunnel");
+    assert_eq!(s["status"], "ok", "{s}");
+    assert_eq!(s["steps"], 2000);
+    assert_eq!(s["metrics"]["fluid_particles_final"], s["particles"]["fluid"]);
+    assert_eq!(s["metrics"]["fluid_inside_body"], 0);
+    let forces = std::fs::read_to_string(out.join("forces.csv")).unwrap();
+    assert_eq!(forces.lines().count(), 2001);
+    // A bluff body at Re = 100 with blockage 1/3: drag well above the unconfined 1.33 is expected, and
+    // certainly positive and finite; a sign or factor error in the force evaluation would break this.
+    let cd = metric(&s, "cd_mean");
+    assert!(cd > 1.0 && cd < 3.0, "Cd {cd}");
+    let density = metric(&s, "mean_density_ratio");
+    assert!((density - 1.0).abs() < 0.05, "mean number density ratio {density}");
+}
+
+#[test]
+fn submerged_cylinder_feels_its_buoyancy() {
+    // A cylinder held in still water: rho g pi D^2 / 4 upward, nothing sideways. At D/dp = 10 the
+    // lattice-cut circle's area and the interpolated wall pressure are each within a few per cent; we
+    // measured +1.5 % at D/dp = 20. The bound 5 % is the issue's "within a few per cent".
+    let s = run_case(
+        "buoyancy",
+        &[
+            "spacing=0.1",
+            "time.dt=0.002",
+            "setup.width=3.0",
+            "setup.depth=2.0",
+            r#"setup.cylinder={"center":[1.5,1.0],"diameter":1.0}"#,
+        ],
+        "buoyancy",
+    );
+    assert_eq!(s["status"], "ok", "{s}");
+    let e = metric(&s, "buoyancy_error");
+    assert!(e.abs() < 0.05, "buoyancy error {e}");
+    let h = metric(&s, "horizontal_force_ratio");
+    assert!(h.abs() < 0.02, "horizontal force ratio {h}");
+}

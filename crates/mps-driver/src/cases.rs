@@ -354,7 +354,7 @@ impl Observer {
                 m.insert("decay_rate_expected".into(), json!(expected));
                 m.insert("decay_rate_error".into(), json!((rate - expected) / expected));
             }
-            Observer::Cylinder(c) => c.metrics(&mut m),
+            Observer::Cylinder(c) => c.metrics(sim, &mut m),
         }
         m.insert("mean_density_ratio".into(), json!(sim.mean_density_ratio()));
         m
@@ -455,6 +455,7 @@ mod tests {
 /// Force and probe history of a cylinder run, and its analysis.
 pub struct CylinderObserver {
     body: u32,
+    center: DVec2,
     perimeter: f64,
     diameter: f64,
     velocity: f64,
@@ -483,6 +484,7 @@ impl CylinderObserver {
         let warm_up = built.recirculation.map(|r| r.warm_up.duration).unwrap_or(0.0);
         Self {
             body: ids::FIRST_BODY,
+            center: spec.cylinder_center,
             perimeter: body.segment_lengths.iter().sum(),
             diameter: c.diameter,
             velocity: c.velocity,
@@ -541,12 +543,38 @@ impl CylinderObserver {
         )
     }
 
-    fn metrics(&self, m: &mut Map<String, Value>) {
+    /// Fluid particles that have passed the cylinder's wall-particle layer (closer to the centre than
+    /// `R - l0/2`, where the wall particles sit): an invariant, must stay zero. Fluid centres between the
+    /// wall layer and the nominal surface `R` are allowed (the collision distance is 0.5 l0).
+    fn fluid_inside_body(&self, sim: &Simulation) -> usize {
+        let p = &sim.particles;
+        let limit = 0.5 * self.diameter - 0.5 * sim.constants.spacing;
+        (0..p.len())
+            .filter(|&i| {
+                p.kind[i] == ParticleKind::Fluid
+                    && sim.domain.minimum_image(p.position[i] - self.center).length() < limit
+            })
+            .count()
+    }
+
+    /// Smallest distance of a fluid centre from the nominal surface, in spacings (negative inside).
+    fn closest_approach(&self, sim: &Simulation) -> f64 {
+        let p = &sim.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| sim.domain.minimum_image(p.position[i] - self.center).length() - 0.5 * self.diameter)
+            .fold(f64::INFINITY, f64::min)
+            / sim.constants.spacing
+    }
+
+    fn metrics(&self, sim: &Simulation, m: &mut Map<String, Value>) {
         let q = self.dynamic_pressure();
         let scale = 1.0 / (q * self.diameter);
         let keep: Vec<usize> =
             (0..self.time.len()).filter(|&k| self.time[k] >= self.analysis_start).collect();
         m.insert("blockage".into(), json!(self.blockage));
+        m.insert("fluid_inside_body".into(), json!(self.fluid_inside_body(sim)));
+        m.insert("closest_approach_to_body".into(), json!(self.closest_approach(sim)));
         m.insert("reynolds".into(), json!(self.velocity * self.diameter / self.viscosity));
         m.insert("analysis_start".into(), json!(self.analysis_start));
         if keep.len() < 16 {

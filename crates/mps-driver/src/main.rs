@@ -98,7 +98,9 @@ fn main() -> Result<()> {
             );
             let m = &summary.metrics;
             if m.contains_key("strouhal") {
-                let f = |k: &str| m.get(k).and_then(|v| v.as_f64()).map_or("n/a".to_string(), |v| format!("{v:.4}"));
+                let f = |k: &str| {
+                    m.get(k).and_then(|v| v.as_f64()).map_or("n/a".to_string(), |v| format!("{v:.4}"))
+                };
                 println!(
                     "Re = {}  St = {}  Cd = {}  Cl rms = {}  Cl amplitude = {}",
                     f("reynolds"),

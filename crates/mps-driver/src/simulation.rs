@@ -249,9 +249,13 @@ impl Simulation {
         let dt = p.dt;
         let mut report = StepReport::default();
 
-        // Neighbours at r^n (reordered by cell from time to time).
+        // Neighbours at r^n: the list built at the previous step's r* stays valid unless the correction
+        // moved a particle by more than half the skin. Reordered by cell from time to time.
         let t0 = Instant::now();
-        self.rebuild_neighbours()?;
+        if !self.neighbours.is_valid_for(&self.particles.position) {
+            self.rebuild_neighbours()?;
+            report.extra_rebuilds += 1;
+        }
         if p.numerics.reorder_every > 0 && self.step % p.numerics.reorder_every as u64 == 0 {
             let order = self.neighbours.cell_order().to_vec();
             self.particles.permute(&order, &mut self.scratch.permute);
@@ -329,11 +333,13 @@ impl Simulation {
                 &self.particles.kind,
             );
         }
+        // The one regular rebuild of the step: at r*, where number density, pressure and gradient are
+        // evaluated (and, after the small correction move, the next step's viscosity).
+        let tn = Instant::now();
+        self.rebuild_neighbours()?;
+        let rebuild_seconds = tn.elapsed().as_secs_f64();
+        self.timings.neighbours += rebuild_seconds;
         if let Some(collision) = p.collision {
-            if !self.neighbours.is_valid_for(&self.particles.position) {
-                self.rebuild_neighbours()?;
-                report.extra_rebuilds += 1;
-            }
             let ops = Operators::new(
                 &self.particles.position,
                 &self.particles.kind,
@@ -362,7 +368,7 @@ impl Simulation {
             report.extra_rebuilds += 1;
         }
         let t2 = Instant::now();
-        self.timings.explicit += (t2 - t1).as_secs_f64();
+        self.timings.explicit += (t2 - t1).as_secs_f64() - rebuild_seconds;
 
         // Implicit part: number density at r*, Poisson equation, solve.
         {

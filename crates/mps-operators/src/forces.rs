@@ -11,15 +11,20 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CollisionModel {
-    /// Pairs closer than this many spacings collide. Default 0.5 (`mps.c`); PolyMPS uses 0.85.
+    /// Fluid pairs closer than this many spacings collide. Default 0.5 (`mps.c`); PolyMPS uses 0.85.
     pub distance_ratio: f64,
+    /// Fluid-boundary pairs closer than this many spacings collide. Default 0.85 (PolyMPS): a lattice-cut
+    /// body leaves diagonal gaps of `sqrt(2) l0` between its wall particles, which a fluid particle allowed
+    /// within 0.707 l0 of both can slip through; with 0.5 one particle crossed all three layers of a
+    /// D/dp = 10 cylinder within 2000 steps at Re = 100.
+    pub boundary_distance_ratio: f64,
     /// Coefficient of restitution. Default 0.2.
     pub restitution: f64,
 }
 
 impl Default for CollisionModel {
     fn default() -> Self {
-        Self { distance_ratio: 0.5, restitution: 0.2 }
+        Self { distance_ratio: 0.5, boundary_distance_ratio: 0.85, restitution: 0.2 }
     }
 }
 
@@ -34,6 +39,8 @@ impl CollisionModel {
         delta_velocity: &mut [DVec2],
     ) -> usize {
         let limit = self.distance_ratio * ops.constants.spacing;
+        let boundary_limit = self.boundary_distance_ratio * ops.constants.spacing;
+        let reach = limit.max(boundary_limit);
         let e = self.restitution;
         delta_velocity
             .par_iter_mut()
@@ -44,12 +51,16 @@ impl CollisionModel {
                     return 0;
                 }
                 let mut pairs = 0;
-                for nb in ops.neighbours.neighbours(i, ops.positions, limit) {
+                for nb in ops.neighbours.neighbours(i, ops.positions, reach) {
+                    let fluid_pair = ops.kinds[nb.j] == ParticleKind::Fluid;
+                    if nb.distance >= if fluid_pair { limit } else { boundary_limit } {
+                        continue;
+                    }
                     let unit = nb.displacement / nb.distance;
                     let approach = (velocity[i] - velocity[nb.j]).dot(unit);
                     if approach > 0.0 {
                         // Equal masses: the reduced mass is m/2; a rigid boundary has infinite mass.
-                        let share = if ops.kinds[nb.j] == ParticleKind::Fluid { 0.5 } else { 1.0 };
+                        let share = if fluid_pair { 0.5 } else { 1.0 };
                         *du -= (1.0 + e) * share * approach * unit;
                         pairs += 1;
                     }

@@ -234,7 +234,11 @@ impl Pcg {
                 if singular {
                     project_out_mean(x);
                 }
-                return Ok(SolveReport { iterations: iteration, relative_residual: residual, converged: true });
+                return Ok(SolveReport {
+                    iterations: iteration,
+                    relative_residual: residual,
+                    converged: true,
+                });
             }
             let rz_new = self.precondition(a, settings.preconditioner);
             let beta = rz_new / rz;
