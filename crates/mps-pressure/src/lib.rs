@@ -19,6 +19,7 @@
 //! and of every residual, and returning the zero-mean solution. Pinning one particle instead was measured to
 //! blow up in every prototype test (density drift piles up at the pinned particle), so it is not offered.
 
+mod multigrid;
 mod pcg;
 mod system;
 

@@ -112,7 +112,12 @@ fn pcg_matches_a_dense_solve_with_dirichlet_rows() {
     let c = case(12, 10, [true, false]);
     // Top row is a free surface.
     let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > 0.9).collect();
-    for pre in [Preconditioner::None, Preconditioner::Jacobi, Preconditioner::IncompleteCholesky] {
+    for pre in [
+        Preconditioner::None,
+        Preconditioner::Jacobi,
+        Preconditioner::IncompleteCholesky,
+        Preconditioner::Multigrid,
+    ] {
         let (system, pressure) = solve_case(&c, &dirichlet, pre, 0.0);
         assert!(!system.is_singular());
         let x = dense_solve(dense(&system), system.rhs().to_vec());
@@ -134,7 +139,7 @@ fn pcg_matches_a_dense_solve_with_dirichlet_rows() {
 fn singular_periodic_system_gives_the_zero_mean_solution() {
     let c = case(10, 10, [true, true]);
     let dirichlet = vec![false; 100];
-    for pre in [Preconditioner::Jacobi, Preconditioner::IncompleteCholesky] {
+    for pre in [Preconditioner::Jacobi, Preconditioner::IncompleteCholesky, Preconditioner::Multigrid] {
         let (system, pressure) = solve_case(&c, &dirichlet, pre, 0.0);
         assert!(system.is_singular());
         // Dense reference: (A + 1 1^T) x = b has, for a mean-free b, exactly the zero-mean solution.
@@ -188,4 +193,22 @@ fn non_finite_source_is_reported() {
     let err = system.assemble(&ops, &inputs).unwrap_err();
     assert!(matches!(err, PressureError::NonFiniteSource { particle: 5, .. }), "{err}");
     assert!(err.to_string().contains("particle 5"));
+}
+
+#[test]
+fn multigrid_hierarchy_solves_larger_systems_like_dic() {
+    // 2400 unknowns: several multigrid levels (the coarsest is solved directly below 96 unknowns), both
+    // with a free surface and in the singular periodic case. Both solvers stop at a 1e-12 relative
+    // residual, so their solutions agree to ~1e-9 of the scale (condition number ~1e3).
+    for periodic_y in [false, true] {
+        let c = case(60, 40, [true, periodic_y]);
+        let dirichlet: Vec<bool> = c.positions.iter().map(|p| !periodic_y && p.y > 3.9).collect();
+        let (_, reference) = solve_case(&c, &dirichlet, Preconditioner::IncompleteCholesky, 0.0);
+        let (system, pressure) = solve_case(&c, &dirichlet, Preconditioner::Multigrid, 0.0);
+        assert_eq!(system.is_singular(), periodic_y);
+        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in pressure.iter().zip(&reference) {
+            assert!((a - b).abs() < 1e-7 * scale, "{a} vs {b}");
+        }
+    }
 }

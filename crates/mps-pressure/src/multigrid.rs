@@ -1,0 +1,404 @@
+//! Aggregation multigrid preconditioner (unsmoothed aggregation, Galerkin coarse operators, one
+//! symmetric Gauss-Seidel sweep before and after the coarse correction, dense Cholesky on the coarsest
+//! level). Rebuilt from the matrix every step, so it follows the particles without any geometry.
+//!
+//! Why: the MPS pressure matrix is a weighted graph Laplacian whose condition number grows like
+//! `(L / l0)^2`; Jacobi- or DIC-preconditioned CG then needs hundreds of iterations at 1e4-1e5 particles,
+//! and the noisy density source changes the solution completely every step, so a warm start does not
+//! help. A multigrid cycle removes the smooth error components that CG struggles with.
+
+use sprs::CsMat;
+
+/// Aggregation strength threshold: an off-diagonal counts as strong when it is at least this fraction of
+/// the row's largest. With the MPS weight at 3.1 l0, 0.5 keeps the eight lattice neighbours within
+/// `sqrt(2) l0` (3 x 3 aggregates, a coarsening factor of about 9 in 2-D).
+const STRENGTH: f64 = 0.5;
+/// The coarsest level is solved directly once it has at most this many unknowns.
+const COARSEST: usize = 96;
+/// Scale of the coarse-grid correction. Piecewise-constant prolongation under-corrects smooth errors (its
+/// energy is too high by a factor near 2 per level); scaling the correction is the standard remedy for
+/// unsmoothed aggregation (Braess 1995; Vanek et al.). Tuned by measurement, see docs/performance.md.
+const OVER_CORRECTION: f64 = 1.85;
+/// Level cap.
+const MAX_LEVELS: usize = 12;
+
+/// A CSR matrix owned by a coarse level.
+#[derive(Default, Clone)]
+struct Csr {
+    indptr: Vec<usize>,
+    indices: Vec<usize>,
+    data: Vec<f64>,
+    diagonal: Vec<usize>,
+}
+
+impl Csr {
+    fn rows(&self) -> usize {
+        self.indptr.len().saturating_sub(1)
+    }
+}
+
+/// Borrowed CSR view (level 0 is the caller's matrix).
+#[derive(Clone, Copy)]
+struct View<'a> {
+    indptr: &'a [usize],
+    indices: &'a [usize],
+    data: &'a [f64],
+    diagonal: &'a [usize],
+}
+
+impl<'a> View<'a> {
+    fn of(c: &'a Csr) -> Self {
+        View { indptr: &c.indptr, indices: &c.indices, data: &c.data, diagonal: &c.diagonal }
+    }
+    fn rows(&self) -> usize {
+        self.indptr.len() - 1
+    }
+}
+
+#[derive(Default)]
+struct Level {
+    /// Matrix of this level (empty for level 0, whose matrix belongs to the caller).
+    matrix: Csr,
+    /// Aggregate (coarse row) of every row of this level.
+    aggregate: Vec<u32>,
+    /// Work vectors.
+    x: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+}
+
+/// The multigrid hierarchy and its work space.
+#[derive(Default)]
+pub(crate) struct Multigrid {
+    levels: Vec<Level>,
+    level0_diagonal: Vec<usize>,
+    coarse_factor: Vec<f64>,
+    coarse_n: usize,
+    singular: bool,
+    marker: Vec<usize>,
+}
+
+impl Multigrid {
+    /// Builds the hierarchy for `a`. `singular` marks a matrix with the constant null space.
+    pub(crate) fn setup(&mut self, a: &CsMat<f64>, diagonal: &[usize], singular: bool) {
+        self.singular = singular;
+        self.level0_diagonal.clear();
+        self.level0_diagonal.extend_from_slice(diagonal);
+        let indptr = a.indptr();
+        let indptr = indptr.raw_storage();
+        let mut depth = 0;
+        if self.levels.is_empty() {
+            self.levels.push(Level::default());
+        }
+        // Build level by level: level k's matrix lives in levels[k].matrix for k >= 1.
+        loop {
+            let n = if depth == 0 { a.rows() } else { self.levels[depth].matrix.rows() };
+            if n <= COARSEST || depth + 1 >= MAX_LEVELS {
+                break;
+            }
+            let coarse = {
+                let current = std::mem::take(&mut self.levels[depth].matrix);
+                let view = if depth == 0 {
+                    View { indptr, indices: a.indices(), data: a.data(), diagonal: &self.level0_diagonal }
+                } else {
+                    View::of(&current)
+                };
+                let mut aggregate = std::mem::take(&mut self.levels[depth].aggregate);
+                let nc = aggregate_rows(view, &mut aggregate);
+                let mut next = if self.levels.len() > depth + 1 {
+                    std::mem::take(&mut self.levels[depth + 1].matrix)
+                } else {
+                    Csr::default()
+                };
+                galerkin(view, &aggregate, nc, &mut next, &mut self.marker);
+                self.levels[depth].aggregate = aggregate;
+                self.levels[depth].matrix = current;
+                (nc, next)
+            };
+            let (nc, matrix) = coarse;
+            if nc as f64 > 0.8 * n as f64 {
+                // Aggregation stalled; solve what we have directly if small, else stop coarsening here.
+                break;
+            }
+            if self.levels.len() <= depth + 1 {
+                self.levels.push(Level::default());
+            }
+            self.levels[depth + 1].matrix = matrix;
+            depth += 1;
+        }
+        self.levels.truncate(depth + 1);
+        for (k, level) in self.levels.iter_mut().enumerate() {
+            let n = if k == 0 { a.rows() } else { level.matrix.rows() };
+            level.x.resize(n, 0.0);
+            level.b.resize(n, 0.0);
+            level.r.resize(n, 0.0);
+        }
+        self.factor_coarsest(a);
+    }
+
+    fn factor_coarsest(&mut self, a: &CsMat<f64>) {
+        let last = self.levels.len() - 1;
+        let indptr_owned;
+        let view = if last == 0 {
+            indptr_owned = a.indptr().raw_storage().to_vec();
+            View {
+                indptr: &indptr_owned,
+                indices: a.indices(),
+                data: a.data(),
+                diagonal: &self.level0_diagonal,
+            }
+        } else {
+            View::of(&self.levels[last].matrix)
+        };
+        let n = view.rows();
+        self.coarse_n = n;
+        let f = &mut self.coarse_factor;
+        f.clear();
+        f.resize(n * n, 0.0);
+        for r in 0..n {
+            for k in view.indptr[r]..view.indptr[r + 1] {
+                f[r * n + view.indices[k]] += view.data[k];
+            }
+        }
+        if self.singular && n > 0 {
+            // A + c 1 1^T is regular and, for a right-hand side orthogonal to the constant, has the
+            // zero-mean solution of A x = b.
+            let c = (0..n).map(|r| f[r * n + r]).sum::<f64>() / n as f64;
+            f.iter_mut().for_each(|v| *v += c / n as f64);
+        }
+        // In-place Cholesky (lower triangle).
+        for j in 0..n {
+            let mut d = f[j * n + j];
+            for k in 0..j {
+                d -= f[j * n + k] * f[j * n + k];
+            }
+            let d = if d > 0.0 { d.sqrt() } else { f64::MIN_POSITIVE.sqrt() };
+            f[j * n + j] = d;
+            for i in j + 1..n {
+                let mut s = f[i * n + j];
+                for k in 0..j {
+                    s -= f[i * n + k] * f[j * n + k];
+                }
+                f[i * n + j] = s / d;
+            }
+        }
+    }
+
+    /// `z = M^-1 r`: one V-cycle from a zero initial guess.
+    pub(crate) fn apply(&mut self, a: &CsMat<f64>, r: &[f64], z: &mut [f64]) {
+        let indptr = a.indptr();
+        let indptr = indptr.raw_storage();
+        let diagonal = std::mem::take(&mut self.level0_diagonal);
+        let l0 = View { indptr, indices: a.indices(), data: a.data(), diagonal: &diagonal };
+        self.levels[0].b.copy_from_slice(r);
+        self.cycle(0, l0);
+        z.copy_from_slice(&self.levels[0].x);
+        self.level0_diagonal = diagonal;
+    }
+
+    fn cycle(&mut self, depth: usize, level0: View<'_>) {
+        let last = self.levels.len() - 1;
+        if depth == last {
+            self.solve_coarsest(depth);
+            return;
+        }
+        {
+            let (head, tail) = self.levels.split_at_mut(depth + 1);
+            let level = &mut head[depth];
+            let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
+            level.x.iter_mut().for_each(|v| *v = 0.0);
+            gauss_seidel(view, &level.b, &mut level.x, false);
+            residual(view, &level.b, &level.x, &mut level.r);
+            let coarse = &mut tail[0];
+            coarse.b.iter_mut().for_each(|v| *v = 0.0);
+            for (i, &agg) in level.aggregate.iter().enumerate() {
+                coarse.b[agg as usize] += level.r[i];
+            }
+        }
+        self.cycle(depth + 1, level0);
+        let (head, tail) = self.levels.split_at_mut(depth + 1);
+        let level = &mut head[depth];
+        let coarse = &tail[0];
+        let scale = OVER_CORRECTION;
+        for (i, &agg) in level.aggregate.iter().enumerate() {
+            level.x[i] += scale * coarse.x[agg as usize];
+        }
+        let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
+        gauss_seidel(view, &level.b, &mut level.x, true);
+    }
+
+    fn solve_coarsest(&mut self, depth: usize) {
+        let n = self.coarse_n;
+        let f = &self.coarse_factor;
+        let level = &mut self.levels[depth];
+        let x = &mut level.x;
+        x.copy_from_slice(&level.b);
+        if self.singular {
+            let mean = x.iter().sum::<f64>() / n.max(1) as f64;
+            x.iter_mut().for_each(|v| *v -= mean);
+        }
+        for i in 0..n {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= f[i * n + k] * x[k];
+            }
+            x[i] = s / f[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for k in i + 1..n {
+                s -= f[k * n + i] * x[k];
+            }
+            x[i] = s / f[i * n + i];
+        }
+    }
+}
+
+/// Greedy aggregation over strong connections; returns the number of aggregates.
+fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>) -> usize {
+    const NONE: u32 = u32::MAX;
+    let n = a.rows();
+    aggregate.clear();
+    aggregate.resize(n, NONE);
+    let strong_limit = |i: usize| {
+        let mut max = 0.0f64;
+        for k in a.indptr[i]..a.indptr[i + 1] {
+            if a.indices[k] != i {
+                max = max.max(a.data[k].abs());
+            }
+        }
+        STRENGTH * max
+    };
+    let mut count = 0u32;
+    // Pass 1: roots whose strong neighbourhood is still free take it whole.
+    for i in 0..n {
+        if aggregate[i] != NONE {
+            continue;
+        }
+        let limit = strong_limit(i);
+        let free = (a.indptr[i]..a.indptr[i + 1])
+            .all(|k| a.indices[k] == i || a.data[k].abs() < limit || aggregate[a.indices[k]] == NONE);
+        if !free {
+            continue;
+        }
+        aggregate[i] = count;
+        for k in a.indptr[i]..a.indptr[i + 1] {
+            let j = a.indices[k];
+            if j != i && a.data[k].abs() >= limit {
+                aggregate[j] = count;
+            }
+        }
+        count += 1;
+    }
+    // Pass 2: leftovers join the aggregate of their strongest aggregated neighbour.
+    let first_pass: Vec<u32> = aggregate.clone();
+    for i in 0..n {
+        if first_pass[i] != NONE {
+            continue;
+        }
+        let mut best = (0.0, NONE);
+        for k in a.indptr[i]..a.indptr[i + 1] {
+            let j = a.indices[k];
+            if j != i && first_pass[j] != NONE && a.data[k].abs() > best.0 {
+                best = (a.data[k].abs(), first_pass[j]);
+            }
+        }
+        if best.1 != NONE {
+            aggregate[i] = best.1;
+        } else {
+            aggregate[i] = count;
+            count += 1;
+        }
+    }
+    count as usize
+}
+
+/// `A_c = P^T A P` for the piecewise-constant prolongation of `aggregate`.
+fn galerkin(a: View<'_>, aggregate: &[u32], nc: usize, out: &mut Csr, marker: &mut Vec<usize>) {
+    // Members of each aggregate (counting sort).
+    let n = a.rows();
+    let mut start = vec![0usize; nc + 1];
+    for &g in aggregate {
+        start[g as usize + 1] += 1;
+    }
+    for c in 0..nc {
+        start[c + 1] += start[c];
+    }
+    let mut members = vec![0usize; n];
+    let mut cursor = start.clone();
+    for (i, &g) in aggregate.iter().enumerate() {
+        members[cursor[g as usize]] = i;
+        cursor[g as usize] += 1;
+    }
+    marker.clear();
+    marker.resize(nc, usize::MAX);
+    out.indptr.clear();
+    out.indices.clear();
+    out.data.clear();
+    out.diagonal.clear();
+    out.indptr.push(0);
+    for c in 0..nc {
+        let row_start = out.indices.len();
+        for &i in &members[start[c]..start[c + 1]] {
+            for k in a.indptr[i]..a.indptr[i + 1] {
+                let g = aggregate[a.indices[k]] as usize;
+                if marker[g] == usize::MAX || marker[g] < row_start {
+                    marker[g] = out.indices.len();
+                    out.indices.push(g);
+                    out.data.push(a.data[k]);
+                } else {
+                    out.data[marker[g]] += a.data[k];
+                }
+            }
+        }
+        // Sort the row by column.
+        let mut row: Vec<(usize, f64)> =
+            out.indices[row_start..].iter().copied().zip(out.data[row_start..].iter().copied()).collect();
+        row.sort_unstable_by_key(|e| e.0);
+        for (k, (col, val)) in row.into_iter().enumerate() {
+            out.indices[row_start + k] = col;
+            out.data[row_start + k] = val;
+            if col == c {
+                out.diagonal.push(row_start + k);
+            }
+        }
+        // Reset markers of this row.
+        for k in row_start..out.indices.len() {
+            marker[out.indices[k]] = usize::MAX;
+        }
+        out.indptr.push(out.indices.len());
+    }
+}
+
+/// One Gauss-Seidel sweep, forward or backward.
+fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], backward: bool) {
+    let n = a.rows();
+    let mut sweep = |i: usize| {
+        let mut s = b[i];
+        for k in a.indptr[i]..a.indptr[i + 1] {
+            s -= a.data[k] * x[a.indices[k]];
+        }
+        let d = a.data[a.diagonal[i]];
+        x[i] += s / d;
+    };
+    if backward {
+        for i in (0..n).rev() {
+            sweep(i);
+        }
+    } else {
+        for i in 0..n {
+            sweep(i);
+        }
+    }
+}
+
+/// `r = b - A x`.
+fn residual(a: View<'_>, b: &[f64], x: &[f64], r: &mut [f64]) {
+    for i in 0..a.rows() {
+        let mut s = b[i];
+        for k in a.indptr[i]..a.indptr[i + 1] {
+            s -= a.data[k] * x[a.indices[k]];
+        }
+        r[i] = s;
+    }
+}
