@@ -324,15 +324,6 @@ impl Simulation {
                     }
                 });
         }
-        if let Some(rec) = &self.recirculation {
-            rec.finish_step(
-                self.time,
-                &self.scratch.old_positions,
-                &self.particles.position,
-                &mut self.particles.velocity,
-                &self.particles.kind,
-            );
-        }
         // The one regular rebuild of the step: at r*, where number density, pressure and gradient are
         // evaluated (and, after the small correction move, the next step's viscosity).
         let tn = Instant::now();
@@ -460,6 +451,17 @@ impl Simulation {
                         *x = domain.wrap(*x + dt * dt * a);
                     }
                 });
+        }
+        // Recirculation bookkeeping on the completed step (paper sections 3.2-3.3): the warm-up cap
+        // u_x <= U, or the transverse reset of particles that crossed x0 during the step.
+        if let Some(rec) = &self.recirculation {
+            rec.finish_step(
+                self.time,
+                &self.scratch.old_positions,
+                &self.particles.position,
+                &mut self.particles.velocity,
+                &self.particles.kind,
+            );
         }
         let t5 = Instant::now();
         self.timings.correction += (t5 - t4).as_secs_f64();
