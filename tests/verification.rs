@@ -18,14 +18,20 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Loads `cases/NAME.ron` with overrides, runs it and returns its `summary.json`.
 fn run_case(name: &str, overrides: &[&str], tag: &str) -> Value {
-    let scene = Scene::load(&repo().join("cases").join(format!("{name}.ron")))
+    run_scene_file(&repo().join("cases").join(format!("{name}.ron")), overrides, tag).0
+}
+
+/// Loads a scene file with overrides, runs it into a scratch folder and returns its `summary.json` and the
+/// folder.
+fn run_scene_file(path: &Path, overrides: &[&str], tag: &str) -> (Value, PathBuf) {
+    let scene = Scene::load(path)
         .unwrap()
         .with_overrides(&overrides.iter().map(|s| s.to_string()).collect::<Vec<_>>())
         .unwrap();
     let out = scratch(tag);
     run(&scene, &out, &RunOptions::default()).unwrap();
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    serde_json::from_str(&text).unwrap()
+    (serde_json::from_str(&text).unwrap(), out)
 }
 
 fn metric(summary: &Value, key: &str) -> f64 {
@@ -131,17 +137,6 @@ fn unstable_time_steps_are_refused_before_the_run() {
     let bad = scene.with_overrides(&["viscosity=-1".to_string()]).unwrap();
     let err = mps_driver::run::prepare(&bad).err().expect("refused").to_string();
     assert!(err.contains("viscosity"), "{err}");
-}
-
-fn run_scene_file(path: &Path, overrides: &[&str], tag: &str) -> (Value, PathBuf) {
-    let scene = Scene::load(path)
-        .unwrap()
-        .with_overrides(&overrides.iter().map(|s| s.to_string()).collect::<Vec<_>>())
-        .unwrap();
-    let out = scratch(tag);
-    run(&scene, &out, &RunOptions::default()).unwrap();
-    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    (serde_json::from_str(&text).unwrap(), out)
 }
 
 #[test]

@@ -1,2 +1,227 @@
-//! Project automation (under construction).
-fn main() {}
+//! Project automation. `cargo xtask sweep` runs the cylinder at the Reynolds numbers of the seed paper's
+//! Table 4 (plus 200), each case as its own `mps-driver run` with its own output folder, concurrently up to
+//! the core count, and collects every case's `summary.json` into `sweep.csv` and `sweep.md`.
+//!
+//! Resumable: a case whose `summary.json` says `"status": "ok"` is not run again unless `--force`. A failed
+//! case is reported and does not stop the others. Results are read from `summary.json` only, never from a
+//! run's standard output.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "xtask", about = "Project automation for the MPS recirculation code")]
+struct Cli {
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// The Strouhal-versus-Reynolds sweep of the seed paper (Table 4 plus Re = 200).
+    Sweep(SweepArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
+enum Geometry {
+    /// The seed paper's closed channel (blockage 0.238).
+    Paper,
+    /// The low-blockage tunnel (blockage 0.1).
+    Open,
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// Smoke preset: D/dp = 10, Re = 100 and 1000 only, 25 s simulated.
+    #[arg(long)]
+    quick: bool,
+    /// Tunnel geometry.
+    #[arg(long, value_enum, default_value = "paper")]
+    geometry: Geometry,
+    /// Resolution D/dp (default 20; 10 with --quick).
+    #[arg(long)]
+    resolution: Option<f64>,
+    /// Reynolds numbers (default: 50 100 200 500 1000 5000 10000 50000 100000; 100 1000 with --quick).
+    #[arg(long, num_args = 1.., value_delimiter = ',')]
+    reynolds: Vec<f64>,
+    /// Simulated time per case (s). Default: the warm-up (3 s) + 15 D/U settling (5 s) + 12 cycles at St =
+    /// 0.16 (25 s) = 33 s, i.e. at least 10 shedding cycles after the transient; 25 s with --quick.
+    #[arg(long)]
+    end: Option<f64>,
+    /// Cases run at once (default: the core count).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Rerun cases that already finished.
+    #[arg(long)]
+    force: bool,
+    /// Results folder (default results/sweep/GEOMETRY-dRES).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+struct Case {
+    reynolds: f64,
+    dir: PathBuf,
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Task::Sweep(args) => sweep(args),
+    }
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
+}
+
+fn sweep(args: SweepArgs) -> Result<()> {
+    let root = workspace_root();
+    let resolution = args.resolution.unwrap_or(if args.quick { 10.0 } else { 20.0 });
+    let reynolds = if !args.reynolds.is_empty() {
+        args.reynolds.clone()
+    } else if args.quick {
+        vec![100.0, 1000.0]
+    } else {
+        vec![50.0, 100.0, 200.0, 500.0, 1000.0, 5000.0, 10000.0, 50000.0, 100000.0]
+    };
+    let end = args.end.unwrap_or(if args.quick { 25.0 } else { 33.0 });
+    let geometry = match args.geometry {
+        Geometry::Paper => "Paper",
+        Geometry::Open => "Open",
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        root.join("results/sweep").join(format!("{}-d{}", geometry.to_lowercase(), resolution))
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+
+    // One build of the driver, then every case is a process of its own (a crash cannot take the sweep down).
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--release", "-p", "mps-driver"])
+        .current_dir(&root)
+        .status()
+        .context("cannot run cargo build")?;
+    if !status.success() {
+        bail!("building mps-driver failed");
+    }
+    let driver = root.join("target/release/mps-driver");
+
+    let cases: Vec<Case> = reynolds
+        .iter()
+        .map(|&re| Case { reynolds: re, dir: out.join(format!("re{}", format_re(re))) })
+        .collect();
+    let pending: Vec<&Case> =
+        cases.iter().filter(|c| args.force || status_of(&c.dir).as_deref() != Some("ok")).collect();
+    let jobs =
+        args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    eprintln!(
+        "sweep: {} cases ({} to run, {} already done) at D/dp = {resolution}, {geometry} tunnel, {end} s each, {jobs} at a time",
+        cases.len(),
+        pending.len(),
+        cases.len() - pending.len()
+    );
+    let queue = Mutex::new(pending.into_iter());
+    let start = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                loop {
+                    let Some(case) = queue.lock().expect("queue").next() else { break };
+                    eprintln!("[Re {}] started", format_re(case.reynolds));
+                    let t0 = Instant::now();
+                    let result = Command::new(&driver)
+                        .arg("run")
+                        .args(["--reynolds", &case.reynolds.to_string()])
+                        .args(["--resolution", &resolution.to_string()])
+                        .args(["--set", &format!("setup.tunnel={geometry}")])
+                        .args(["--set", &format!("time.end={end}")])
+                        .args(["--set", &format!("name=cylinder-re{}", format_re(case.reynolds))])
+                        .arg("--out")
+                        .arg(&case.dir)
+                        .arg("--quiet")
+                        .stdout(Stdio::null())
+                        .stderr(Stdio::null())
+                        .status();
+                    let status =
+                        status_of(&case.dir).unwrap_or_else(|| format!("no summary.json ({result:?})"));
+                    eprintln!(
+                        "[Re {}] {} after {:.0} s",
+                        format_re(case.reynolds),
+                        status,
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+            });
+        }
+    });
+    eprintln!("sweep: all cases finished in {:.0} s", start.elapsed().as_secs_f64());
+    collect(&cases, &out)
+}
+
+fn format_re(re: f64) -> String {
+    if re.fract() == 0.0 { format!("{}", re as u64) } else { format!("{re}") }
+}
+
+fn read_summary(dir: &Path) -> Option<Value> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+fn status_of(dir: &Path) -> Option<String> {
+    read_summary(dir).and_then(|s| s["status"].as_str().map(str::to_string))
+}
+
+/// Gathers every case's `summary.json` into `sweep.csv` and `sweep.md`; missing or failed cases are listed
+/// by name.
+fn collect(cases: &[Case], out: &Path) -> Result<()> {
+    let mut csv = String::from(
+        "reynolds,nu,strouhal,cd_mean,cl_rms,cl_amplitude,particles,steps,wall_seconds,status\n",
+    );
+    let mut md = String::from(
+        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut problems = Vec::new();
+    for case in cases {
+        let Some(s) = read_summary(&case.dir) else {
+            problems.push(format!(
+                "Re {}: missing summary.json in {}",
+                format_re(case.reynolds),
+                case.dir.display()
+            ));
+            continue;
+        };
+        let m = &s["metrics"];
+        let num = |v: &Value| v.as_f64().map_or(String::new(), |x| format!("{x:.4}"));
+        let status = s["status"].as_str().unwrap_or("?").to_string();
+        if status != "ok" {
+            problems.push(format!("Re {}: {status}", format_re(case.reynolds)));
+        }
+        let nu = 3.0 / case.reynolds;
+        let fields = [
+            format_re(case.reynolds),
+            format!("{nu:.3e}"),
+            num(&m["strouhal"]),
+            num(&m["cd_mean"]),
+            num(&m["cl_rms"]),
+            num(&m["cl_amplitude"]),
+            s["particles"]["total"].to_string(),
+            s["steps"].to_string(),
+            num(&s["wall_seconds"]),
+            status.replace(',', ";"),
+        ];
+        let _ = writeln!(csv, "{}", fields.join(","));
+        let _ = writeln!(md, "| {} |", fields.join(" | "));
+    }
+    std::fs::write(out.join("sweep.csv"), csv)?;
+    std::fs::write(out.join("sweep.md"), md)?;
+    eprintln!("sweep: wrote {} and {}", out.join("sweep.csv").display(), out.join("sweep.md").display());
+    for p in &problems {
+        eprintln!("sweep: {p}");
+    }
+    Ok(())
+}

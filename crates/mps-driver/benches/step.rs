@@ -154,10 +154,12 @@ fn configure(group: &mut BenchmarkGroup<'_, criterion::measurement::WallTime>, s
 fn bench_size(c: &mut Criterion, size: Size) {
     let full = std::env::var_os("MPS_BENCH_FULL_BREAKDOWN").is_some_and(|v| v != "0");
     let (steps, with_jacobi) = if full { (BREAKDOWN_STEPS, true) } else { size.breakdown };
-    // The benched simulation is the DIC breakdown's, so that its state has run 20 + `steps` steps.
-    let mut sim = simulation(size, Preconditioner::IncompleteCholesky);
+    // The benched simulation is the multigrid (default) breakdown's, so that its state has run 20 +
+    // `steps` steps.
+    let mut sim = simulation(size, Preconditioner::Multigrid);
     breakdown(size, &mut sim, steps);
     if with_jacobi {
+        breakdown(size, &mut simulation(size, Preconditioner::IncompleteCholesky), steps);
         breakdown(size, &mut simulation(size, Preconditioner::Jacobi), steps);
     }
     let k = counts(&sim.particles);
@@ -244,7 +246,8 @@ fn bench_size(c: &mut Criterion, size: Size) {
     let mut group = c.benchmark_group(size.name);
     configure(&mut group, true);
     let zero = vec![0.0; positions.len()];
-    let mut preconditioners = vec![Preconditioner::Jacobi, Preconditioner::IncompleteCholesky];
+    let mut preconditioners =
+        vec![Preconditioner::Multigrid, Preconditioner::Jacobi, Preconditioner::IncompleteCholesky];
     if size.plain_cg {
         preconditioners.push(Preconditioner::None);
     }
