@@ -180,3 +180,33 @@ fn submerged_cylinder_feels_its_buoyancy() {
     let h = metric(&s, "horizontal_force_ratio");
     assert!(h.abs() < 0.02, "horizontal force ratio {h}");
 }
+
+#[test]
+fn ctrl_c_finishes_the_step_and_keeps_every_output() {
+    // The binary under SIGINT: it must stop after the current step, flush series.csv and write
+    // summary.json with status "interrupted", and exit with 130.
+    let out = scratch("interrupt");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mps-driver"))
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(repo().join("cases/poiseuille.ron"))
+        .args(["--set", "time.end=100000"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let series = out.join("series.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&series).map(|s| s.lines().count()).unwrap_or(0) < 2 {
+        assert!(started.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert_eq!(exit.code(), Some(130));
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted");
+    let rows = std::fs::read_to_string(&series).unwrap().lines().count() as u64;
+    assert_eq!(rows, summary["steps"].as_u64().unwrap() + 1, "series.csv lost rows");
+}

@@ -6,6 +6,8 @@ use clap::{Args, Parser, Subcommand};
 use mps_driver::scene::Setup;
 use mps_driver::{RunOptions, Scene, run};
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The default scene, compiled in so that `cargo run -p mps-driver` needs no arguments.
 const DEFAULT_SCENE: &str = include_str!("../../../cases/cylinder.ron");
@@ -90,7 +92,15 @@ fn main() -> Result<()> {
         Command::Run { scene, out, quiet } => {
             let scene = scene.load()?;
             let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
-            let summary = run(&scene, &out, &RunOptions { progress: !quiet, interrupt: None })
+            // Ctrl-C finishes the current step, flushes every output and writes summary.json with status
+            // "interrupted"; nothing already written is lost.
+            let interrupt = Arc::new(AtomicBool::new(false));
+            {
+                let flag = interrupt.clone();
+                ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+                    .context("cannot install the Ctrl-C handler")?;
+            }
+            let summary = run(&scene, &out, &RunOptions { progress: !quiet, interrupt: Some(interrupt) })
                 .with_context(|| format!("run of {} failed", scene.name))?;
             println!(
                 "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
@@ -116,6 +126,9 @@ fn main() -> Result<()> {
                 println!("metrics: {}", serde_json::to_string_pretty(m)?);
             }
             println!("outputs in {} (summary.json, series.csv, forces.csv for bodies)", out.display());
+            if summary.status == "interrupted" {
+                std::process::exit(130);
+            }
             if summary.status != "ok" {
                 std::process::exit(1);
             }
