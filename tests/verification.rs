@@ -210,3 +210,21 @@ fn ctrl_c_finishes_the_step_and_keeps_every_output() {
     let rows = std::fs::read_to_string(&series).unwrap().lines().count() as u64;
     assert_eq!(rows, summary["steps"].as_u64().unwrap() + 1, "series.csv lost rows");
 }
+
+#[test]
+fn thread_count_does_not_change_the_numbers() {
+    // Reductions are chunked in a fixed order (mps_core::deterministic_sum) and the solver's vector kernels
+    // are serial, so one and two worker threads must give the same figures to the last bit.
+    let scene = Scene::load(&repo().join("tests/scenes/small_tunnel.ron"))
+        .unwrap()
+        .with_overrides(&["time.end=1.0".to_string()])
+        .unwrap();
+    let mut results = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let out = scratch(&format!("threads-{threads}"));
+        pool.install(|| run(&scene, &out, &RunOptions::default())).unwrap();
+        results.push(std::fs::read_to_string(out.join("forces.csv")).unwrap());
+    }
+    assert_eq!(results[0], results[1], "forces.csv differs between 1 and 2 threads");
+}
