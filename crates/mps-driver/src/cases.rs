@@ -475,10 +475,12 @@ pub struct CylinderObserver {
 }
 
 impl CylinderObserver {
-    const HEADER: &'static str =
+    /// Header of `forces.csv`.
+    pub const HEADER: &'static str =
         "time,fx,fy,cd,cl,cd_pressure,cd_viscous,cl_pressure,cl_viscous,p_base,p_front,p_reference";
 
-    fn new(scene: &Scene, c: &CylinderSetup, built: &Built) -> Self {
+    /// The observer of a cylinder scene.
+    pub fn new(scene: &Scene, c: &CylinderSetup, built: &Built) -> Self {
         let spec = tunnel_spec(scene, c);
         let body = built.geometry.body(ids::FIRST_BODY).expect("the tunnel has its cylinder");
         let warm_up = built.recirculation.map(|r| r.warm_up.duration).unwrap_or(0.0);
@@ -568,13 +570,45 @@ impl CylinderObserver {
     }
 
     fn metrics(&self, sim: &Simulation, m: &mut Map<String, Value>) {
+        m.insert("fluid_inside_body".into(), json!(self.fluid_inside_body(sim)));
+        m.insert("closest_approach_to_body".into(), json!(self.closest_approach(sim)));
+        self.analysis(m);
+    }
+
+    /// Refills the history from a run's `forces.csv` (for re-analysis without rerunning).
+    pub fn load_forces_csv(&mut self, text: &str) -> Result<usize, String> {
+        let scale = self.dynamic_pressure() * self.diameter;
+        let mut lines = text.lines();
+        let header = lines.next().ok_or("forces.csv is empty")?;
+        if header.trim() != Self::HEADER {
+            return Err(format!("unexpected forces.csv header: {header}"));
+        }
+        for (n, line) in lines.enumerate() {
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| format!("forces.csv line {}: {e}", n + 2))?;
+            if v.len() != 12 {
+                return Err(format!("forces.csv line {}: {} columns, expected 12", n + 2, v.len()));
+            }
+            self.time.push(v[0]);
+            self.force_pressure.push(DVec2::new(v[5], v[7]) * scale);
+            self.force_viscous.push(DVec2::new(v[6], v[8]) * scale);
+            self.base_pressure.push(v[9]);
+            self.front_pressure.push(v[10]);
+            self.reference_pressure.push(v[11]);
+        }
+        Ok(self.time.len())
+    }
+
+    /// The force and probe analysis of the recorded history.
+    pub fn analysis(&self, m: &mut Map<String, Value>) {
         let q = self.dynamic_pressure();
         let scale = 1.0 / (q * self.diameter);
         let keep: Vec<usize> =
             (0..self.time.len()).filter(|&k| self.time[k] >= self.analysis_start).collect();
         m.insert("blockage".into(), json!(self.blockage));
-        m.insert("fluid_inside_body".into(), json!(self.fluid_inside_body(sim)));
-        m.insert("closest_approach_to_body".into(), json!(self.closest_approach(sim)));
         m.insert("reynolds".into(), json!(self.velocity * self.diameter / self.viscosity));
         m.insert("analysis_start".into(), json!(self.analysis_start));
         if keep.len() < 16 {
@@ -616,7 +650,14 @@ impl CylinderObserver {
             "front_pressure_coefficient".into(),
             json!((mean(&mut keep.iter().map(|&k| self.front_pressure[k])) - reference_mean) / q),
         );
-        let params = SheddingParams::new(self.diameter, self.velocity);
+        let mut params = SheddingParams::new(self.diameter, self.velocity);
+        // Two passes: the spectral peak does not depend on the filter, so a first pass finds the shedding
+        // frequency f, and the zero crossings and fluctuation statistics then use a low-pass at 2 f, which
+        // removes far more of the method's pressure noise than the generic U / D cutoff.
+        if let Ok(Shedding::Periodic(first)) = shedding(&t, &cl, &params) {
+            params.filter_cutoff_hz = Some(2.0 * first.frequency_hz);
+        }
+        m.insert("lift_filter_cutoff_hz".into(), json!(params.filter_cutoff_hz));
         match force_statistics(&t, &cd, &cl, &params) {
             Ok(s) => {
                 m.insert("cd_mean".into(), json!(s.cd_mean));

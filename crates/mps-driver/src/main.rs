@@ -32,6 +32,12 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Recompute a cylinder run's force analysis from its folder (scene.ron and forces.csv) and write
+    /// analysis.json there; the run's summary.json is left as it was.
+    Analyse {
+        /// The run's output folder.
+        dir: PathBuf,
+    },
     /// Check a scene without running it and print what the run will be.
     Check {
         #[command(flatten)]
@@ -132,6 +138,24 @@ fn main() -> Result<()> {
             if summary.status != "ok" {
                 std::process::exit(1);
             }
+            Ok(())
+        }
+        Command::Analyse { dir } => {
+            let scene = Scene::load(&dir.join("scene.ron"))?;
+            let Setup::Cylinder(c) = &scene.setup else {
+                anyhow::bail!("{}: analyse works on cylinder runs only", dir.display());
+            };
+            let built = mps_driver::cases::build(&scene)?;
+            let mut observer = mps_driver::cases::CylinderObserver::new(&scene, c, &built);
+            let forces = std::fs::read_to_string(dir.join("forces.csv"))
+                .with_context(|| format!("cannot read {}", dir.join("forces.csv").display()))?;
+            let rows = observer.load_forces_csv(&forces).map_err(anyhow::Error::msg)?;
+            let mut metrics = serde_json::Map::new();
+            observer.analysis(&mut metrics);
+            metrics.insert("rows".into(), rows.into());
+            let text = serde_json::to_string_pretty(&metrics)?;
+            std::fs::write(dir.join("analysis.json"), &text)?;
+            println!("{text}");
             Ok(())
         }
         Command::Check { scene } => {

@@ -118,10 +118,24 @@ pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
             ),
         ));
     }
-    if let Some(fs) = scene.free_surface {
-        if !(fs.threshold > 0.0 && fs.threshold < 1.0) {
-            return Err(SceneError::invalid("free_surface.threshold", fs.threshold, "must lie in (0, 1)"));
-        }
+    if let Some(fs) = scene.free_surface
+        && !(fs.threshold > 0.0 && fs.threshold < 1.0)
+    {
+        return Err(SceneError::invalid("free_surface.threshold", fs.threshold, "must lie in (0, 1)"));
+    }
+    // The relaxation coefficients are fractions; outside [0, 1] the source changes sign or overshoots.
+    let gamma = match scene.pressure.source {
+        mps_pressure::SourceTerm::Density { relaxation } => Some((relaxation, relaxation > 0.0)),
+        mps_pressure::SourceTerm::Mixed { relaxation } => Some((relaxation, relaxation >= 0.0)),
+    };
+    if let Some((g, lower_ok)) = gamma
+        && !(lower_ok && g <= 1.0)
+    {
+        return Err(SceneError::invalid(
+            "pressure.source.relaxation",
+            g,
+            "must lie in (0, 1] for Density and [0, 1] for Mixed (typical: 0.01-0.2)",
+        ));
     }
     Ok(())
 }
@@ -215,6 +229,13 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         None => None,
     };
     observer.observe(&simulation);
+    let mut frames = if scene.output.frames_every > 0 {
+        let mut series = mps_io::PvdSeries::create(out, "particles").context("cannot start particles.pvd")?;
+        series.write_frame(0, simulation.time, &simulation.particles)?;
+        Some(series)
+    } else {
+        None
+    };
 
     let steps_total = (scene.time.end / scene.time.dt).round() as u64;
     let start = Instant::now();
@@ -255,6 +276,11 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
                 report.collisions
             )?;
         }
+        if let Some(f) = frames.as_mut()
+            && simulation.step.is_multiple_of(scene.output.frames_every as u64)
+        {
+            f.write_frame(simulation.step, simulation.time, &simulation.particles)?;
+        }
         if simulation.step % scene.output.flush_every.max(1) as u64 == 0 {
             series.flush()?;
             if let Some(w) = observer_csv.as_mut() {
@@ -280,6 +306,12 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
     series.flush()?;
     if let Some(w) = observer_csv.as_mut() {
         w.flush()?;
+    }
+    if let Some(f) = frames.as_mut()
+        && !simulation.step.is_multiple_of(scene.output.frames_every as u64)
+    {
+        // The final (or, after a failure, diagnostic) state.
+        f.write_frame(simulation.step, simulation.time, &simulation.particles)?;
     }
     let wall = start.elapsed().as_secs_f64();
     summary.steps = simulation.step;

@@ -204,11 +204,15 @@ pub struct OutputSettings {
     pub series_every: usize,
     /// Flush the outputs every this many steps. Default 100.
     pub flush_every: usize,
+    /// Write a ParaView particle frame (`frames/particles_STEP.vtp`, listed in `particles.pvd`) every this
+    /// many steps, plus the initial and the final state (also after a failure: the last frame is then the
+    /// diagnostic state). Default 0: no frames (a 26k-particle frame is about 3 MB).
+    pub frames_every: usize,
 }
 
 impl Default for OutputSettings {
     fn default() -> Self {
-        Self { series_every: 1, flush_every: 100 }
+        Self { series_every: 1, flush_every: 100, frames_every: 0 }
     }
 }
 

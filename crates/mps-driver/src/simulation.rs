@@ -256,7 +256,7 @@ impl Simulation {
             self.rebuild_neighbours()?;
             report.extra_rebuilds += 1;
         }
-        if p.numerics.reorder_every > 0 && self.step % p.numerics.reorder_every as u64 == 0 {
+        if p.numerics.reorder_every > 0 && self.step.is_multiple_of(p.numerics.reorder_every as u64) {
             let order = self.neighbours.cell_order().to_vec();
             self.particles.permute(&order, &mut self.scratch.permute);
             self.rebuild_neighbours()?;

@@ -171,7 +171,7 @@ impl Operators<'_> {
             return DVec2::ZERO;
         }
         let ds = perimeter / count as f64;
-        let sum = mps_core::deterministic_sum(self.positions.len(), |w| {
+        mps_core::deterministic_sum(self.positions.len(), |w| {
             if !is_wall(w) {
                 return DVec2::ZERO;
             }
@@ -197,7 +197,6 @@ impl Operators<'_> {
             }
             let p_surface = if wsum > 0.0 { acc / wsum } else { pressure[w] };
             -p_surface * boundary.normal[w] * ds
-        });
-        sum
+        })
     }
 }

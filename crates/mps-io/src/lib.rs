@@ -1,0 +1,31 @@
+//! Particle frame output for ParaView.
+//!
+//! What it is for: writing the state of the particles at chosen time steps so that a run can be looked at
+//! in ParaView (or any VTK reader): one binary VTK XML PolyData file per frame ([`write_vtp`]) and a
+//! ParaView collection that strings the frames into a time series ([`PvdSeries`]).
+//!
+//! What it is not for: it runs no simulation, decides nothing about when to write, and reads nothing back
+//! (scenes are read by the driver; there is no `.vtp` reader).
+//!
+//! File formats:
+//! - `.vtp`: VTK XML PolyData, file format version 1.0, `byte_order="LittleEndian"`,
+//!   `header_type="UInt64"`, every `DataArray` inline `format="binary"` (base64 of an 8-byte byte count
+//!   followed by the raw little-endian values; no compression). One vertex cell per particle; points
+//!   `(x, y, 0)`; point data `velocity`, `pressure`, `number_density`, `kind`, `body_id`, `id`; field data
+//!   `TimeValue`. Particles are written in `id` order, so point `k` is the same particle in every frame even
+//!   though the solver reorders its storage.
+//! - `.pvd`: ParaView collection (`VTKFile type="Collection"`), one `DataSet` per frame with its
+//!   `timestep` (the simulation time) and the frame's path relative to the `.pvd` file.
+//!
+//! Every file is written to `FILE.tmp` and renamed into place, so no reader (and no crash) ever sees a
+//! half-written file, and the collection is valid after every frame.
+
+mod atomic;
+mod base64;
+mod error;
+mod pvd;
+mod vtp;
+
+pub use error::IoError;
+pub use pvd::{FRAMES_DIR, PvdSeries};
+pub use vtp::write_vtp;
