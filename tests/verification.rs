@@ -228,3 +228,62 @@ fn thread_count_does_not_change_the_numbers() {
     }
     assert_eq!(results[0], results[1], "forces.csv differs between 1 and 2 threads");
 }
+
+#[test]
+fn a_killed_run_resumes_to_identical_results() {
+    // SIGKILL after the first checkpoint, `run --resume`, and the outputs must equal those of a run that was
+    // never interrupted, bit for bit (the state, the observer history and the solver counters are all in
+    // the checkpoint; JSON numbers round-trip exactly).
+    let scene = repo().join("tests/scenes/small_tunnel.ron");
+    let args = ["--set", "time.end=2.4", "--set", "output.checkpoint_every=150", "--quiet"];
+    let driver = env!("CARGO_BIN_EXE_mps-driver");
+    let whole = scratch("resume-whole");
+    let status = std::process::Command::new(driver)
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&whole)
+        .args(args)
+        .status()
+        .unwrap();
+    assert!(status.success());
+
+    let killed = scratch("resume-killed");
+    let mut child = std::process::Command::new(driver)
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&killed)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !killed.join("checkpoint.json").exists() {
+        assert!(started.elapsed().as_secs() < 120, "no checkpoint was written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let status = std::process::Command::new(driver)
+        .args(["run", "--quiet", "--resume"])
+        .arg(&killed)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let a = std::fs::read(whole.join("forces.csv")).unwrap();
+    let b = std::fs::read(killed.join("forces.csv")).unwrap();
+    assert!(a == b, "forces.csv differs after resume");
+    let read = |d: &Path, f: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join(f)).unwrap()).unwrap()
+    };
+    // The final checkpoints hold the whole particle state: equal to the last bit (wall time aside).
+    let (a, b) = (read(&whole, "checkpoint.json"), read(&killed, "checkpoint.json"));
+    assert!(a["particles"] == b["particles"], "particle state differs after resume");
+    let read = |d: &Path| read(d, "summary.json");
+    let (a, b) = (read(&whole), read(&killed));
+    assert_eq!(a["metrics"], b["metrics"]);
+    assert_eq!(a["steps"], b["steps"]);
+    assert_eq!(a["pressure_iterations_mean"], b["pressure_iterations_mean"]);
+}

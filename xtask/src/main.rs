@@ -15,6 +15,8 @@ use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::Instant;
 
+mod plot;
+
 #[derive(Parser)]
 #[command(name = "xtask", about = "Project automation for the MPS recirculation code")]
 struct Cli {
@@ -223,5 +225,6 @@ fn collect(cases: &[Case], out: &Path) -> Result<()> {
     for p in &problems {
         eprintln!("sweep: {p}");
     }
+    plot::st_vs_re(&plot::points_from_sweep_csv(&std::fs::read_to_string(out.join("sweep.csv"))?), out)?;
     Ok(())
 }

@@ -12,6 +12,7 @@ use mps_core::{Domain, ParticleKind, Particles};
 use mps_geometry::{ChannelSpec, Geometry, TankSpec, channel, ids, periodic_box, tank};
 use mps_geometry::{TunnelSpec, tunnel};
 use mps_operators::WallModel;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use std::f64::consts::PI;
 use std::io::Write;
@@ -185,7 +186,9 @@ fn build_cylinder(scene: &Scene, c: &CylinderSetup) -> Result<Built, SceneError>
     })
 }
 
-/// Per-setup measurements, fed every step and turned into the summary's `metrics`.
+/// Per-setup measurements, fed every step and turned into the summary's `metrics`. Serialisable: it is
+/// part of a checkpoint.
+#[derive(Serialize, Deserialize)]
 pub enum Observer {
     /// Bottom pressure samples.
     Hydrostatic {
@@ -453,6 +456,7 @@ mod tests {
 }
 
 /// Force and probe history of a cylinder run, and its analysis.
+#[derive(Serialize, Deserialize)]
 pub struct CylinderObserver {
     body: u32,
     center: DVec2,

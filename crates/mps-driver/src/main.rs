@@ -31,6 +31,13 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
+        /// DIR/scene.ron; SCENE and the overrides must not be given).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
+        resume: Option<PathBuf>,
+        /// With --resume: a new end time (s), to extend a finished run.
+        #[arg(long, requires = "resume")]
+        end: Option<f64>,
     },
     /// Recompute a cylinder run's force analysis from its folder (scene.ron and forces.csv) and write
     /// analysis.json there; the run's summary.json is left as it was.
@@ -93,9 +100,38 @@ fn main() -> Result<()> {
         scene: SceneArgs { scene: None, set: Vec::new(), reynolds: None, resolution: None },
         out: None,
         quiet: false,
+        resume: None,
+        end: None,
     });
     match command {
-        Command::Run { scene, out, quiet } => {
+        Command::Run { scene, out, quiet, resume, end } => {
+            if let Some(dir) = resume {
+                anyhow::ensure!(
+                    scene.scene.is_none(),
+                    "--resume takes the scene from DIR/scene.ron: give no SCENE"
+                );
+                let interrupt = Arc::new(AtomicBool::new(false));
+                let flag = interrupt.clone();
+                ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+                    .context("cannot install the Ctrl-C handler")?;
+                let summary = mps_driver::run::resume(
+                    &dir,
+                    end,
+                    &RunOptions { progress: !quiet, interrupt: Some(interrupt) },
+                )?;
+                println!(
+                    "{}: status {}, {} steps, {:.2} s simulated; outputs in {}",
+                    summary.scene,
+                    summary.status,
+                    summary.steps,
+                    summary.simulated_time,
+                    dir.display()
+                );
+                if summary.status != "ok" {
+                    std::process::exit(if summary.status == "interrupted" { 130 } else { 1 });
+                }
+                return Ok(());
+            }
             let scene = scene.load()?;
             let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
             // Ctrl-C finishes the current step, flushes every output and writes summary.json with status

@@ -5,7 +5,7 @@ use crate::scene::{Scene, SceneError};
 use crate::simulation::{PhaseTimes, Simulation, SimulationError, StepParameters};
 use mps_core::{ParticleKind, ReferenceConstants};
 use mps_geometry::counts;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -181,12 +181,70 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
     Ok(Prepared { simulation, observer, counts })
 }
 
-/// Runs a scene into `out`, writing `summary.json` (also on failure), `series.csv` and `scene.ron`.
+/// A checkpoint: everything the time loop needs to continue bit for bit (the particle state, the step and
+/// time, the observer's history and the solver counters). Written as JSON, whose shortest-round-trip
+/// number format restores every f64 exactly.
+#[derive(Serialize, Deserialize)]
+struct Checkpoint<P, O> {
+    step: u64,
+    time: f64,
+    particles: P,
+    observer: O,
+    iterations_sum: u64,
+    iterations_max: usize,
+    unconverged: u64,
+    wall_seconds: f64,
+}
+
+/// Runs a scene into `out`, writing `summary.json` (also on failure), `series.csv`, `scene.ron`, the
+/// setup's time series (`forces.csv` for bodies), optional ParaView frames and periodic checkpoints.
 /// Returns the summary; an `Err` only for problems before the run starts or with the output folder.
 pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Summary> {
     use anyhow::Context;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
     std::fs::write(out.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
+    run_loop(scene, out, options, None)
+}
+
+/// Continues the run in `dir` from its `checkpoint.json`, with the scene it was started with
+/// (`dir/scene.ron`; `end` overrides its end time). The continued run gives the same numbers, bit for bit,
+/// as one that was never interrupted.
+pub fn resume(dir: &Path, end: Option<f64>, options: &RunOptions) -> anyhow::Result<Summary> {
+    use anyhow::Context;
+    let mut scene = Scene::load(&dir.join("scene.ron"))?;
+    if let Some(end) = end {
+        scene.time.end = end;
+        std::fs::write(dir.join("scene.ron"), scene.to_ron()).context("cannot write scene.ron")?;
+    }
+    let text = std::fs::read_to_string(dir.join("checkpoint.json"))
+        .with_context(|| format!("no checkpoint to resume from in {}", dir.display()))?;
+    let checkpoint: Checkpoint<mps_core::Particles, Observer> =
+        serde_json::from_str(&text).context("checkpoint.json is damaged")?;
+    run_loop(&scene, dir, options, Some(checkpoint))
+}
+
+/// Keeps the header and the rows that `keep` accepts (by 1-based row number and text) of a CSV file.
+fn truncate_csv(path: &Path, keep: impl Fn(usize, &str) -> bool) -> std::io::Result<()> {
+    let text = std::fs::read_to_string(path)?;
+    let mut kept = String::with_capacity(text.len());
+    for (k, line) in text.lines().enumerate() {
+        if k == 0 || keep(k, line) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    let tmp = path.with_extension("csv.tmp");
+    std::fs::write(&tmp, kept)?;
+    std::fs::rename(tmp, path)
+}
+
+fn run_loop(
+    scene: &Scene,
+    out: &Path,
+    options: &RunOptions,
+    checkpoint: Option<Checkpoint<mps_core::Particles, Observer>>,
+) -> anyhow::Result<Summary> {
+    use anyhow::Context;
     let mut summary = Summary {
         status: "running".into(),
         scene: scene.name.clone(),
@@ -211,27 +269,60 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         }
     };
     summary.particles = counts;
+    let mut iterations_sum = 0u64;
+    let mut wall_before = 0.0;
+    let resumed_at = checkpoint.as_ref().map(|c| c.step);
+    if let Some(c) = checkpoint {
+        simulation.restore(c.particles, c.time, c.step)?;
+        observer = c.observer;
+        iterations_sum = c.iterations_sum;
+        summary.pressure_iterations_max = c.iterations_max;
+        summary.pressure_unconverged_steps = c.unconverged;
+        wall_before = c.wall_seconds;
+    }
     summary.write(out)?;
-    let mut series =
-        BufWriter::new(File::create(out.join("series.csv")).context("cannot create series.csv")?);
-    writeln!(
-        series,
-        "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions"
+    let csv_writer = |file: &str, header: &str| -> anyhow::Result<BufWriter<File>> {
+        let path = out.join(file);
+        match resumed_at {
+            None => {
+                let mut w =
+                    BufWriter::new(File::create(&path).with_context(|| format!("cannot create {file}"))?);
+                writeln!(w, "{header}")?;
+                Ok(w)
+            }
+            Some(step) => {
+                // Drop what was written after the checkpoint: the resumed run writes it again.
+                if file == "series.csv" {
+                    truncate_csv(&path, |_, line| {
+                        line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)
+                    })?;
+                } else {
+                    truncate_csv(&path, |k, _| k as u64 <= step)?;
+                }
+                let f = std::fs::OpenOptions::new().append(true).open(&path)?;
+                Ok(BufWriter::new(f))
+            }
+        }
+    };
+    let mut series = csv_writer(
+        "series.csv",
+        "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions",
     )?;
     let mut observer_csv = match observer.csv() {
-        Some((file, header)) => {
-            let mut w = BufWriter::new(
-                File::create(out.join(file)).with_context(|| format!("cannot create {file}"))?,
-            );
-            writeln!(w, "{header}")?;
-            Some(w)
-        }
+        Some((file, header)) => Some(csv_writer(file, header)?),
         None => None,
     };
-    observer.observe(&simulation);
+    if resumed_at.is_none() {
+        observer.observe(&simulation);
+    }
     let mut frames = if scene.output.frames_every > 0 {
-        let mut series = mps_io::PvdSeries::create(out, "particles").context("cannot start particles.pvd")?;
-        series.write_frame(0, simulation.time, &simulation.particles)?;
+        // A resumed run starts a collection of its own, so the first one stays as it was.
+        let name = match resumed_at {
+            None => "particles".to_string(),
+            Some(step) => format!("particles-from-{step}"),
+        };
+        let mut series = mps_io::PvdSeries::create(out, &name).context("cannot start the .pvd collection")?;
+        series.write_frame(simulation.step, simulation.time, &simulation.particles)?;
         Some(series)
     } else {
         None
@@ -239,8 +330,35 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
 
     let steps_total = (scene.time.end / scene.time.dt).round() as u64;
     let start = Instant::now();
-    let mut iterations_sum = 0u64;
+    let first_step = simulation.step;
     let mut last_progress = Instant::now();
+    let write_checkpoint = |simulation: &Simulation,
+                            observer: &Observer,
+                            summary: &Summary,
+                            iterations_sum: u64,
+                            series: &mut BufWriter<File>,
+                            observer_csv: &mut Option<BufWriter<File>>|
+     -> anyhow::Result<()> {
+        // The CSV files must hold at least every row up to the checkpoint before it exists.
+        series.flush()?;
+        if let Some(w) = observer_csv.as_mut() {
+            w.flush()?;
+        }
+        let c = Checkpoint {
+            step: simulation.step,
+            time: simulation.time,
+            particles: &simulation.particles,
+            observer,
+            iterations_sum,
+            iterations_max: summary.pressure_iterations_max,
+            unconverged: summary.pressure_unconverged_steps,
+            wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+        };
+        let tmp = out.join("checkpoint.json.tmp");
+        std::fs::write(&tmp, serde_json::to_string(&c)?).context("cannot write checkpoint.json.tmp")?;
+        std::fs::rename(&tmp, out.join("checkpoint.json")).context("cannot replace checkpoint.json")?;
+        Ok(())
+    };
     let outcome: Result<(), SimulationError> = loop {
         if simulation.step >= steps_total {
             break Ok(());
@@ -287,10 +405,22 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
                 w.flush()?;
             }
         }
+        if scene.output.checkpoint_every > 0
+            && simulation.step.is_multiple_of(scene.output.checkpoint_every as u64)
+        {
+            write_checkpoint(
+                &simulation,
+                &observer,
+                &summary,
+                iterations_sum,
+                &mut series,
+                &mut observer_csv,
+            )?;
+        }
         if options.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
             last_progress = Instant::now();
             let elapsed = start.elapsed().as_secs_f64();
-            let rate = simulation.step as f64 / elapsed;
+            let rate = (simulation.step - first_step) as f64 / elapsed;
             eprintln!(
                 "[{}] step {}/{} t = {:.4} s, {:.1} steps/s, ETA {:.0} s, PCG {}",
                 scene.name,
@@ -313,7 +443,10 @@ pub fn run(scene: &Scene, out: &Path, options: &RunOptions) -> anyhow::Result<Su
         // The final (or, after a failure, diagnostic) state.
         f.write_frame(simulation.step, simulation.time, &simulation.particles)?;
     }
-    let wall = start.elapsed().as_secs_f64();
+    if outcome.is_ok() && scene.output.checkpoint_every > 0 {
+        write_checkpoint(&simulation, &observer, &summary, iterations_sum, &mut series, &mut observer_csv)?;
+    }
+    let wall = wall_before + start.elapsed().as_secs_f64();
     summary.steps = simulation.step;
     summary.simulated_time = simulation.time;
     summary.wall_seconds = wall;

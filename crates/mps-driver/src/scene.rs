@@ -208,11 +208,15 @@ pub struct OutputSettings {
     /// many steps, plus the initial and the final state (also after a failure: the last frame is then the
     /// diagnostic state). Default 0: no frames (a 26k-particle frame is about 3 MB).
     pub frames_every: usize,
+    /// Write `checkpoint.json` (atomically: temporary file, then rename) every this many steps and at the
+    /// end, so that `mps-driver run --resume DIR` can continue a killed run with bit-identical results.
+    /// Default 1000; 0 for none.
+    pub checkpoint_every: usize,
 }
 
 impl Default for OutputSettings {
     fn default() -> Self {
-        Self { series_every: 1, flush_every: 100, frames_every: 0 }
+        Self { series_every: 1, flush_every: 100, frames_every: 0, checkpoint_every: 1000 }
     }
 }
 

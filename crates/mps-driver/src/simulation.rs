@@ -203,6 +203,15 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// Replaces the state with a checkpointed one (particles, time, step) and rebuilds what derives from it.
+    pub fn restore(&mut self, particles: Particles, time: f64, step: u64) -> Result<(), SimulationError> {
+        assert_eq!(particles.len(), self.particles.len(), "checkpoint particle count");
+        self.particles = particles;
+        self.time = time;
+        self.step = step;
+        self.rebuild_neighbours()
+    }
+
     /// The neighbour list of the last step.
     pub fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
@@ -257,6 +266,9 @@ impl Simulation {
             report.extra_rebuilds += 1;
         }
         if p.numerics.reorder_every > 0 && self.step.is_multiple_of(p.numerics.reorder_every as u64) {
+            // The cell order must depend on the current positions only (not on when the list was last
+            // built), so that a run resumed from a checkpoint reorders exactly as the original did.
+            self.rebuild_neighbours()?;
             let order = self.neighbours.cell_order().to_vec();
             self.particles.permute(&order, &mut self.scratch.permute);
             self.rebuild_neighbours()?;
