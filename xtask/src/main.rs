@@ -228,3 +228,44 @@ fn collect(cases: &[Case], out: &Path) -> Result<()> {
     plot::st_vs_re(&plot::points_from_sweep_csv(&std::fs::read_to_string(out.join("sweep.csv"))?), out)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// collect() reads only summary.json files: a finished case, a failed case and a missing case give the
+    /// table rows, the failure and the absence by name, and the plot files.
+    #[test]
+    fn collect_tabulates_summaries_and_names_missing_and_failed_cases() {
+        let out = std::env::temp_dir().join(format!("xtask-collect-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let cases: Vec<Case> = [100.0, 1000.0, 5000.0]
+            .iter()
+            .map(|&re| Case { reynolds: re, dir: out.join(format!("re{}", format_re(re))) })
+            .collect();
+        let summary = |status: &str, st: Option<f64>| {
+            serde_json::json!({
+                "status": status, "particles": {"total": 7092}, "steps": 10000, "wall_seconds": 400.0,
+                "metrics": {"strouhal": st, "cd_mean": 1.19, "cl_rms": 0.16, "cl_amplitude": 0.2}
+            })
+        };
+        for (case, s) in
+            cases.iter().zip([summary("ok", Some(0.188)), summary("error: blow-up at step 7", None)])
+        {
+            std::fs::create_dir_all(&case.dir).unwrap();
+            std::fs::write(case.dir.join("summary.json"), s.to_string()).unwrap();
+        }
+        collect(&cases, &out).unwrap();
+        let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3, "header plus the two cases with a summary: {csv}");
+        // nu = U D / Re with the default U = 3 m/s, D = 1 m.
+        assert!(lines[1].starts_with("100,3.000e-2,0.1880,1.1900,"), "{}", lines[1]);
+        assert!(lines[2].ends_with("error: blow-up at step 7"), "{}", lines[2]);
+        assert!(std::fs::read_to_string(out.join("sweep.md")).unwrap().contains("| 1000 |"));
+        assert!(out.join("st_vs_re.svg").exists() && out.join("st_vs_re.png").exists());
+        assert_eq!(status_of(&cases[0].dir).as_deref(), Some("ok"));
+        assert_eq!(status_of(&cases[2].dir), None);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
