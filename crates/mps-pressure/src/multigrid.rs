@@ -76,6 +76,17 @@ pub(crate) struct Multigrid {
     coarse_n: usize,
     singular: bool,
     marker: Vec<usize>,
+    scratch: Scratch,
+}
+
+/// Buffers of the setup, reused from step to step.
+#[derive(Default)]
+struct Scratch {
+    start: Vec<usize>,
+    members: Vec<usize>,
+    cursor: Vec<usize>,
+    row: Vec<(usize, f64)>,
+    first_pass: Vec<u32>,
 }
 
 impl Multigrid {
@@ -104,13 +115,13 @@ impl Multigrid {
                     View::of(&current)
                 };
                 let mut aggregate = std::mem::take(&mut self.levels[depth].aggregate);
-                let nc = aggregate_rows(view, &mut aggregate);
+                let nc = aggregate_rows(view, &mut aggregate, &mut self.scratch.first_pass);
                 let mut next = if self.levels.len() > depth + 1 {
                     std::mem::take(&mut self.levels[depth + 1].matrix)
                 } else {
                     Csr::default()
                 };
-                galerkin(view, &aggregate, nc, &mut next, &mut self.marker);
+                galerkin(view, &aggregate, nc, &mut next, &mut self.marker, &mut self.scratch);
                 self.levels[depth].aggregate = aggregate;
                 self.levels[depth].matrix = current;
                 (nc, next)
@@ -255,7 +266,7 @@ impl Multigrid {
 }
 
 /// Greedy aggregation over strong connections; returns the number of aggregates.
-fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>) -> usize {
+fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>, first_pass: &mut Vec<u32>) -> usize {
     const NONE: u32 = u32::MAX;
     let n = a.rows();
     aggregate.clear();
@@ -291,7 +302,8 @@ fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>) -> usize {
         count += 1;
     }
     // Pass 2: leftovers join the aggregate of their strongest aggregated neighbour.
-    let first_pass: Vec<u32> = aggregate.clone();
+    first_pass.clear();
+    first_pass.extend_from_slice(aggregate);
     for i in 0..n {
         if first_pass[i] != NONE {
             continue;
@@ -314,18 +326,29 @@ fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>) -> usize {
 }
 
 /// `A_c = P^T A P` for the piecewise-constant prolongation of `aggregate`.
-fn galerkin(a: View<'_>, aggregate: &[u32], nc: usize, out: &mut Csr, marker: &mut Vec<usize>) {
+fn galerkin(
+    a: View<'_>,
+    aggregate: &[u32],
+    nc: usize,
+    out: &mut Csr,
+    marker: &mut Vec<usize>,
+    scratch: &mut Scratch,
+) {
     // Members of each aggregate (counting sort).
     let n = a.rows();
-    let mut start = vec![0usize; nc + 1];
+    let Scratch { start, members, cursor, row, .. } = scratch;
+    start.clear();
+    start.resize(nc + 1, 0);
     for &g in aggregate {
         start[g as usize + 1] += 1;
     }
     for c in 0..nc {
         start[c + 1] += start[c];
     }
-    let mut members = vec![0usize; n];
-    let mut cursor = start.clone();
+    members.clear();
+    members.resize(n, 0);
+    cursor.clear();
+    cursor.extend_from_slice(start);
     for (i, &g) in aggregate.iter().enumerate() {
         members[cursor[g as usize]] = i;
         cursor[g as usize] += 1;
@@ -352,10 +375,10 @@ fn galerkin(a: View<'_>, aggregate: &[u32], nc: usize, out: &mut Csr, marker: &m
             }
         }
         // Sort the row by column.
-        let mut row: Vec<(usize, f64)> =
-            out.indices[row_start..].iter().copied().zip(out.data[row_start..].iter().copied()).collect();
+        row.clear();
+        row.extend(out.indices[row_start..].iter().copied().zip(out.data[row_start..].iter().copied()));
         row.sort_unstable_by_key(|e| e.0);
-        for (k, (col, val)) in row.into_iter().enumerate() {
+        for (k, &(col, val)) in row.iter().enumerate() {
             out.indices[row_start + k] = col;
             out.data[row_start + k] = val;
             if col == c {

@@ -175,41 +175,38 @@ impl PressureSystem {
         data.clear();
         data.resize(nnz, 0.0);
         {
-            let mut index_rows = split_rows(&mut indices, &indptr);
-            let mut data_rows = split_rows(&mut data, &indptr);
-            index_rows.par_iter_mut().zip(data_rows.par_iter_mut()).enumerate().for_each(
-                |(r, (cols, vals))| {
-                    let i = particle_of_row[r] as usize;
-                    let mut diagonal = diagonal_shift;
-                    let mut k = 0;
-                    let mut diagonal_slot = usize::MAX;
-                    for nb in ops.neighbours.neighbours(i, ops.positions, re) {
-                        if !kinds[nb.j].has_pressure() {
-                            continue;
-                        }
-                        let a = coefficient * weight(nb.distance, re);
-                        diagonal += a;
-                        let col = row_of[nb.j];
-                        if col != NOT_UNKNOWN {
-                            if diagonal_slot == usize::MAX && col as usize > r {
-                                diagonal_slot = k;
-                                k += 1;
-                            }
-                            cols[k] = col as usize;
-                            vals[k] = -a;
+            let fill_row = |r: usize, cols: &mut [usize], vals: &mut [f64]| {
+                let i = particle_of_row[r] as usize;
+                let mut diagonal = diagonal_shift;
+                let mut k = 0;
+                let mut diagonal_slot = usize::MAX;
+                for nb in ops.neighbours.neighbours(i, ops.positions, re) {
+                    if !kinds[nb.j].has_pressure() {
+                        continue;
+                    }
+                    let a = coefficient * weight(nb.distance, re);
+                    diagonal += a;
+                    let col = row_of[nb.j];
+                    if col != NOT_UNKNOWN {
+                        if diagonal_slot == usize::MAX && col as usize > r {
+                            diagonal_slot = k;
                             k += 1;
                         }
+                        cols[k] = col as usize;
+                        vals[k] = -a;
+                        k += 1;
                     }
-                    if diagonal_slot == usize::MAX {
-                        diagonal_slot = k;
-                    }
-                    cols[diagonal_slot] = r;
-                    vals[diagonal_slot] = diagonal;
-                    // Neighbour rows are sorted by particle index and unknowns are numbered in particle
-                    // order, so columns are already increasing except where the diagonal was slotted in.
-                    debug_assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r} not sorted");
-                },
-            );
+                }
+                if diagonal_slot == usize::MAX {
+                    diagonal_slot = k;
+                }
+                cols[diagonal_slot] = r;
+                vals[diagonal_slot] = diagonal;
+                // Neighbour rows are sorted by particle index and unknowns are numbered in particle order,
+                // so columns are already increasing except where the diagonal was slotted in.
+                debug_assert!(cols.windows(2).all(|w| w[0] < w[1]), "row {r} not sorted");
+            };
+            fill_rows(0..rows, &indptr, &mut indices, &mut data, &fill_row);
         }
         self.matrix = CsMat::new((rows, rows), indptr, indices, data);
 
@@ -286,15 +283,35 @@ impl PressureSystem {
     }
 }
 
-/// Splits `values` into the row slices delimited by `indptr`.
-fn split_rows<'a, T>(mut values: &'a mut [T], indptr: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(indptr.len().saturating_sub(1));
-    for w in indptr.windows(2) {
-        let (row, rest) = values.split_at_mut(w[1] - w[0]);
-        out.push(row);
-        values = rest;
+/// Fills the CSR rows `rows` (whose storage is `indices`/`data`, starting at `indptr[rows.start]`) with
+/// `fill(row, columns, values)`, splitting the row range in halves with `rayon::join`: parallel, and with
+/// no per-step allocation of row slices.
+fn fill_rows<F>(
+    rows: std::ops::Range<usize>,
+    indptr: &[usize],
+    indices: &mut [usize],
+    data: &mut [f64],
+    fill: &F,
+) where
+    F: Fn(usize, &mut [usize], &mut [f64]) + Sync,
+{
+    const SERIAL_ROWS: usize = 512;
+    if rows.len() <= SERIAL_ROWS {
+        let base = indptr[rows.start];
+        for r in rows {
+            let (lo, hi) = (indptr[r] - base, indptr[r + 1] - base);
+            fill(r, &mut indices[lo..hi], &mut data[lo..hi]);
+        }
+        return;
     }
-    out
+    let mid = rows.start + rows.len() / 2;
+    let split = indptr[mid] - indptr[rows.start];
+    let (left_indices, right_indices) = indices.split_at_mut(split);
+    let (left_data, right_data) = data.split_at_mut(split);
+    rayon::join(
+        || fill_rows(rows.start..mid, indptr, left_indices, left_data, fill),
+        || fill_rows(mid..rows.end, indptr, right_indices, right_data, fill),
+    );
 }
 
 /// Removes the mean of `v` (the component along the constant null vector).
