@@ -155,6 +155,7 @@ struct Scratch {
     minimum: Vec<f64>,
     divergence: Vec<f64>,
     dirichlet: Vec<bool>,
+    order: Vec<u32>,
     permute: PermuteScratch,
 }
 
@@ -269,8 +270,9 @@ impl Simulation {
             // The cell order must depend on the current positions only (not on when the list was last
             // built), so that a run resumed from a checkpoint reorders exactly as the original did.
             self.rebuild_neighbours()?;
-            let order = self.neighbours.cell_order().to_vec();
-            self.particles.permute(&order, &mut self.scratch.permute);
+            self.scratch.order.clear();
+            self.scratch.order.extend_from_slice(self.neighbours.cell_order());
+            self.particles.permute(&self.scratch.order, &mut self.scratch.permute);
             self.rebuild_neighbours()?;
         }
         let t1 = Instant::now();
