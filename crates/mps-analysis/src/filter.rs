@@ -145,7 +145,7 @@ pub(crate) fn edge_samples(dt: f64, cutoff_hz: f64) -> Result<usize, AnalysisErr
 pub fn moving_average_centred(values: &[f64], window: usize) -> Result<Vec<f64>, AnalysisError> {
     check_len("values", values.len(), 1)?;
     check_finite("values", values)?;
-    if window % 2 == 0 {
+    if window.is_multiple_of(2) {
         return Err(AnalysisError::InvalidParameter {
             name: "window",
             value: window as f64,

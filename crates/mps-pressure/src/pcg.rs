@@ -182,6 +182,8 @@ impl Pcg {
         }
     }
 
+    // Index loops on purpose: each fused loop walks four vectors at once.
+    #[allow(clippy::needless_range_loop)]
     pub(crate) fn solve(
         &mut self,
         a: &CsMat<f64>,

@@ -124,8 +124,8 @@ impl PressureSystem {
         self.row_of.clear();
         self.row_of.resize(n, NOT_UNKNOWN);
         self.particle_of_row.clear();
-        for i in 0..n {
-            if kinds[i].has_pressure() && !inputs.dirichlet[i] {
+        for (i, kind) in kinds.iter().enumerate() {
+            if kind.has_pressure() && !inputs.dirichlet[i] {
                 self.row_of[i] = self.particle_of_row.len() as u32;
                 self.particle_of_row.push(i as u32);
             }

@@ -36,6 +36,7 @@ fn case(nx: usize, ny: usize, periodic: [bool; 2]) -> Case {
 }
 
 /// Dense Gaussian elimination with partial pivoting.
+#[allow(clippy::needless_range_loop)]
 fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
     for c in 0..n {
@@ -95,7 +96,7 @@ fn solve_case(
 #[test]
 fn matrix_is_symmetric_with_sorted_rows() {
     let c = case(10, 10, [true, true]);
-    let (system, _) = solve_case(&c, &vec![false; 100], Preconditioner::Jacobi, 0.0);
+    let (system, _) = solve_case(&c, &[false; 100], Preconditioner::Jacobi, 0.0);
     let a = dense(&system);
     for r in 0..a.len() {
         for k in 0..a.len() {
@@ -165,7 +166,7 @@ fn singular_periodic_system_gives_the_zero_mean_solution() {
 #[test]
 fn compressibility_makes_the_periodic_system_regular() {
     let c = case(10, 10, [true, true]);
-    let (system, pressure) = solve_case(&c, &vec![false; 100], Preconditioner::IncompleteCholesky, 1e-6);
+    let (system, pressure) = solve_case(&c, &[false; 100], Preconditioner::IncompleteCholesky, 1e-6);
     assert!(!system.is_singular());
     let x = dense_solve(dense(&system), system.rhs().to_vec());
     let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
