@@ -735,18 +735,14 @@ impl From<Pair> for (f64, f64) {
 fn body_force(sim: &Simulation, body: u32, perimeter: f64) -> mps_operators::BodyForce {
     let ops = sim.operators();
     let boundary = sim.boundary();
-    let pairs = ops.body_force(
-        body,
-        &sim.particles.pressure,
-        sim.minimum_pressure(),
-        sim.parameters.pressure.gradient,
-        &sim.particles.velocity,
-        &boundary,
-        sim.parameters.density,
-        sim.parameters.viscosity,
-    );
     mps_operators::BodyForce {
         pressure: ops.surface_pressure_force(body, &sim.particles.pressure, &boundary, perimeter),
-        viscous: pairs.viscous,
+        viscous: ops.viscous_body_force(
+            body,
+            &sim.particles.velocity,
+            &boundary,
+            sim.parameters.density,
+            sim.parameters.viscosity,
+        ),
     }
 }

@@ -233,11 +233,6 @@ impl Simulation {
         }
     }
 
-    /// Minimum pressures `P_hat` of the last correction.
-    pub fn minimum_pressure(&self) -> &[f64] {
-        &self.scratch.minimum
-    }
-
     /// Dirichlet (free-surface) flags of the last step.
     pub fn dirichlet(&self) -> &[bool] {
         &self.scratch.dirichlet

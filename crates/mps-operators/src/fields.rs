@@ -219,7 +219,7 @@ impl Boundary<'_> {
 
 /// The scalar pair factor of the pressure gradient for the given form.
 #[inline]
-pub(crate) fn pair_pressure(form: GradientForm, p_i: f64, p_j: f64, min_i: f64) -> f64 {
+fn pair_pressure(form: GradientForm, p_i: f64, p_j: f64, min_i: f64) -> f64 {
     match form {
         GradientForm::MinimumPressure => p_j - min_i,
         GradientForm::Difference => p_j - p_i,

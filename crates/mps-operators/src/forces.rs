@@ -1,6 +1,6 @@
 //! Pair terms that act between particles: the collision safety net and the reaction of the fluid on bodies.
 
-use crate::fields::{Boundary, GradientForm, Operators, pair_pressure};
+use crate::fields::{Boundary, Operators};
 use glam::DVec2;
 use mps_core::{ParticleKind, weight};
 use rayon::prelude::*;
@@ -95,51 +95,37 @@ impl std::ops::Add for BodyForce {
 }
 
 impl Operators<'_> {
-    /// Force of the fluid on body `body_id` as the reaction of the pair terms the fluid actually feels
-    /// (what the body pushes into the fluid it receives back). Exact for the antisymmetric viscous part;
-    /// the pressure part is only meaningful for an antisymmetric gradient form (see
-    /// [`Operators::surface_pressure_force`] for the pressure force the driver reports):
-    /// `F = -sum_{i fluid} m_i sum_{j in body} (a^p_{i<-j} + a^nu_{i<-j})` with `m_i = rho l0^2`,
-    /// `a^p_{i<-j} = -(1/rho)(d/n0) pair(P) r_ij w / r^2` (the same pair form as the motion) and
-    /// `a^nu_{i<-j} = nu (2d/(n0 lambda)) (u_j,eff - u_i) w`. Summed in a fixed order (deterministic).
-    #[allow(clippy::too_many_arguments)]
-    pub fn body_force(
+    /// Viscous force per unit span of the fluid on body `body_id` (N/m): the reaction of the viscous pair
+    /// terms the fluid feels, `F = -sum_{i fluid} m_i sum_{j in body} nu (2d/(n0 lambda)) (u_j,eff - u_i)
+    /// w_ij` with `m_i = rho l0^2`. The pair terms are antisymmetric, so this is momentum consistent.
+    /// (The pressure part is [`Operators::surface_pressure_force`]: the pair terms of the minimum-pressure
+    /// gradient are pressure differences, not pressures.) Summed in a fixed order (deterministic).
+    pub fn viscous_body_force(
         &self,
         body_id: u32,
-        pressure: &[f64],
-        minimum: &[f64],
-        form: GradientForm,
         velocity: &[DVec2],
         boundary: &Boundary<'_>,
         density: f64,
         viscosity: f64,
-    ) -> BodyForce {
+    ) -> DVec2 {
+        if viscosity <= 0.0 {
+            return DVec2::ZERO;
+        }
         let c = self.constants;
         let mass = density * c.spacing * c.spacing;
-        let re_g = c.gradient_radius;
-        let re_l = c.laplacian_radius;
-        let grad = c.gradient_coefficient();
+        let re = c.laplacian_radius;
         let lap = c.laplacian_coefficient();
         mps_core::deterministic_sum(self.positions.len(), |i| {
             if self.kinds[i] != ParticleKind::Fluid {
-                return BodyForce::default();
+                return DVec2::ZERO;
             }
-            let mut f = BodyForce::default();
-            for nb in self.neighbours.neighbours(i, self.positions, re_g.max(re_l)) {
+            let mut f = DVec2::ZERO;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
                 if self.kinds[nb.j] == ParticleKind::Fluid || boundary.body[nb.j] != body_id {
                     continue;
                 }
-                if nb.distance < re_g && self.kinds[nb.j].has_pressure() {
-                    let pair = pair_pressure(form, pressure[i], pressure[nb.j], minimum[i]);
-                    // -m_i a^p = m_i (1/rho) grad pair r w / r^2
-                    f.pressure +=
-                        (mass / density) * grad * pair * nb.displacement * weight(nb.distance, re_g)
-                            / (nb.distance * nb.distance);
-                }
-                if nb.distance < re_l && viscosity > 0.0 {
-                    let uj = boundary.velocity_seen_by(nb.j, velocity[i], velocity[nb.j], nb.displacement);
-                    f.viscous -= mass * viscosity * lap * (uj - velocity[i]) * weight(nb.distance, re_l);
-                }
+                let uj = boundary.velocity_seen_by(nb.j, velocity[i], velocity[nb.j], nb.displacement);
+                f -= mass * viscosity * lap * (uj - velocity[i]) * weight(nb.distance, re);
             }
             f
         })
