@@ -140,6 +140,48 @@ fn unstable_time_steps_are_refused_before_the_run() {
 }
 
 #[test]
+fn impossible_or_unstable_settings_are_refused_with_the_field_and_the_limit() {
+    // Each bad setting must be refused before the run starts, with a message that names the field (or the
+    // body) and says what would be acceptable.
+    let scene = Scene::load(&repo().join("tests/scenes/small_tunnel.ron")).unwrap();
+    let cases: [(&str, &[&str]); 11] = [
+        ("spacing=0", &["spacing = 0", "positive"]),
+        ("density=-1", &["density = -1", "positive"]),
+        ("viscosity=0", &["viscosity = 0", "positive"]),
+        ("time.dt=0", &["time.dt = 0", "positive"]),
+        // Body and walls: the cylinder (D = 1) pushed into the bottom wall, then out of the 8 m period.
+        ("setup.tunnel.center=(3.5, 0.3)", &["body 4", "wall 0", "clearance", "move the body away"]),
+        ("setup.tunnel.center=(9.0, 1.5)", &["body 4", "inside the domain"]),
+        // Conditioner region beyond the outlet, and over the body.
+        (
+            "setup.recirculation.conditioner.end=9.0",
+            &["conditioner.end = 9", "outside the domain's x extent"],
+        ),
+        (
+            "setup.recirculation.conditioner=(start: 2.5, end: 4.0, intensity: 10.0)",
+            &["conditioner", "overlaps the cylinder", "move it upstream"],
+        ),
+        // The periodic length must hold a whole number of particles.
+        ("setup.tunnel.length=8.05", &["8.05", "not an integer multiple of the spacing 0.1", "8 m or 8.1 m"]),
+        // Courant 5 m/s x 0.05 s / 0.1 m = 2.5 against 0.5; diffusion 3 x 0.004 / 0.01 = 1.2 against 0.25.
+        ("time.dt=0.05", &["time.dt", "Courant number 2.500", "limit 0.5", "use dt <= 1.000e-2 s"]),
+        ("viscosity=3", &["time.dt", "diffusion number nu dt / l0^2 = 1.200", "limit 0.25"]),
+    ];
+    for (assignment, expected) in cases {
+        let err = match scene.clone().with_overrides(&[assignment.to_string()]) {
+            Ok(bad) => {
+                mps_driver::run::prepare(&bad).err().unwrap_or_else(|| panic!("{assignment} accepted"))
+            }
+            Err(e) => e,
+        }
+        .to_string();
+        for part in expected {
+            assert!(err.contains(part), "{assignment}: {part:?} missing in {err:?}");
+        }
+    }
+}
+
+#[test]
 fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
     // 2000 steps at U = 3 m/s through an 8 m period: every particle is re-injected at the inlet several
     // times. Nothing may be lost, nothing may enter the body, and forces.csv has one row a step.
@@ -235,7 +277,15 @@ fn a_killed_run_resumes_to_identical_results() {
     // never interrupted, bit for bit (the state, the observer history and the solver counters are all in
     // the checkpoint; JSON numbers round-trip exactly).
     let scene = repo().join("tests/scenes/small_tunnel.ron");
-    let args = ["--set", "time.end=2.4", "--set", "output.checkpoint_every=150", "--quiet"];
+    let args = [
+        "--set",
+        "time.end=2.4",
+        "--set",
+        "output.checkpoint_every=150",
+        "--set",
+        "output.recording_frames_every=50",
+        "--quiet",
+    ];
     let driver = env!("CARGO_BIN_EXE_mps-driver");
     let whole = scratch("resume-whole");
     let status = std::process::Command::new(driver)
@@ -265,6 +315,16 @@ fn a_killed_run_resumes_to_identical_results() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
+    // The killed run's MCAP recording lacks its summary and footer, but every chunk flushed before the
+    // checkpoint (the recording is flushed first) reads back: steps 1..=k in order on /solver and /forces.
+    let (solver, forces, frames) = read_recording(&killed.join("recording.mcap"), true);
+    let checkpoint: Value =
+        serde_json::from_str(&std::fs::read_to_string(killed.join("checkpoint.json")).unwrap()).unwrap();
+    let k = checkpoint["step"].as_u64().unwrap();
+    assert!(solver.len() as u64 >= k, "{} solver messages before the checkpoint at step {k}", solver.len());
+    assert_eq!(solver, (1..=solver.len() as u64).collect::<Vec<_>>());
+    assert_eq!(forces, solver.len());
+    assert!(frames as u64 > k / 50, "{frames} particle frames up to step {k}");
     let status = std::process::Command::new(driver)
         .args(["run", "--quiet", "--resume"])
         .arg(&killed)
@@ -286,4 +346,37 @@ fn a_killed_run_resumes_to_identical_results() {
     assert_eq!(a["metrics"], b["metrics"]);
     assert_eq!(a["steps"], b["steps"]);
     assert_eq!(a["pressure_iterations_mean"], b["pressure_iterations_mean"]);
+    // The uninterrupted run's recording is complete (summary and end magic): every step, frames at 0, 50,
+    // ..., 600; the resumed run continued in a second file from the checkpoint's step.
+    let (solver, forces, frames) = read_recording(&whole.join("recording.mcap"), false);
+    assert_eq!((solver.len(), forces, frames), (600, 600, 13));
+    assert!(killed.join(format!("recording-from-{k}.mcap")).exists());
+}
+
+/// Reads an MCAP recording: the `step` of every `/solver` message, the number of `/forces` messages and of
+/// `/particles` frames. `truncated`: the file may lack its end (read up to the first unreadable record).
+fn read_recording(path: &Path, truncated: bool) -> (Vec<u64>, usize, usize) {
+    let bytes = std::fs::read(path).unwrap();
+    let options = if truncated { mcap::read::Options::IgnoreEndMagic.into() } else { Default::default() };
+    let (mut solver, mut forces, mut frames) = (Vec::new(), 0, 0);
+    for message in mcap::MessageStream::new_with_options(&bytes, options).unwrap() {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) if truncated => {
+                eprintln!("recording ends: {e}");
+                break;
+            }
+            Err(e) => panic!("{}: {e}", path.display()),
+        };
+        match message.channel.topic.as_str() {
+            "/solver" => {
+                let v: Value = serde_json::from_slice(&message.data).unwrap();
+                solver.push(v["step"].as_f64().unwrap() as u64);
+            }
+            "/forces" => forces += 1,
+            "/particles" => frames += 1,
+            other => panic!("unexpected topic {other}"),
+        }
+    }
+    (solver, forces, frames)
 }

@@ -301,6 +301,15 @@ impl Observer {
         }
     }
 
+    /// The last observed row of the time series, in the order of the columns of [`Observer::csv`], at full
+    /// precision (for the MCAP recording).
+    pub fn last_row(&self) -> Option<[f64; 12]> {
+        match self {
+            Observer::Cylinder(c) => Some(c.last_row()),
+            _ => None,
+        }
+    }
+
     /// Writes the last observed row of the time series.
     pub fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
         match self {
@@ -526,14 +535,13 @@ impl CylinderObserver {
         self.reference_pressure.push(probe_pressure(sim, self.reference_point));
     }
 
-    fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
+    /// The last observed row, in the order of [`CylinderObserver::HEADER`].
+    fn last_row(&self) -> [f64; 12] {
         let k = self.time.len() - 1;
         let scale = 1.0 / (self.dynamic_pressure() * self.diameter);
         let (p, v) = (self.force_pressure[k], self.force_viscous[k]);
         let total = p + v;
-        writeln!(
-            w,
-            "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+        [
             self.time[k],
             total.x,
             total.y,
@@ -545,7 +553,16 @@ impl CylinderObserver {
             v.y * scale,
             self.base_pressure[k],
             self.front_pressure[k],
-            self.reference_pressure[k]
+            self.reference_pressure[k],
+        ]
+    }
+
+    fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
+        let r = self.last_row();
+        writeln!(
+            w,
+            "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
         )
     }
 

@@ -10,10 +10,11 @@
 //! predicted positions, the pressure Poisson equation (Eq. 8) and the pressure-gradient correction (Eq. 5).
 
 pub mod cases;
+pub mod recording;
 pub mod run;
 pub mod scene;
 pub mod simulation;
 
-pub use run::{RunOptions, Summary, run};
+pub use run::{Progress, ProgressSink, RunOptions, Summary, run};
 pub use scene::{Scene, SceneError};
 pub use simulation::{Simulation, SimulationError};

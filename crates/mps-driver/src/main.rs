@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mps_driver::scene::Setup;
-use mps_driver::{RunOptions, Scene, run};
+use mps_driver::{Progress, ProgressSink, RunOptions, Scene, run};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,9 +28,14 @@ enum Command {
         /// Output folder (default results/NAME).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// No progress output.
+        /// No progress output (same as --progress none).
         #[arg(long)]
         quiet: bool,
+        /// Progress display on stderr: `bar` (default on a terminal), `lines` (a line every 10 s; default
+        /// otherwise), `json` (one JSON object a second: step, steps_total, time, steps_per_second,
+        /// eta_seconds, pcg_iterations, done) or `none`.
+        #[arg(long, value_enum)]
+        progress: Option<ProgressMode>,
         /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
         /// DIR/scene.ron; SCENE and the overrides must not be given).
         #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
@@ -50,6 +55,73 @@ enum Command {
         #[command(flatten)]
         scene: SceneArgs,
     },
+}
+
+/// How progress is shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum ProgressMode {
+    /// A progress bar with simulated time, steps per second, ETA and PCG iterations.
+    Bar,
+    /// A plain line every 10 s (logs, CI).
+    Lines,
+    /// One JSON object a second (tools).
+    Json,
+    /// Nothing.
+    None,
+}
+
+/// The progress sink of a run named `name`.
+fn progress_sink(mode: ProgressMode, name: &str) -> Option<ProgressSink> {
+    use std::io::IsTerminal;
+    let mode = match mode {
+        ProgressMode::Bar if !std::io::stderr().is_terminal() => ProgressMode::Lines,
+        m => m,
+    };
+    let name = name.to_string();
+    match mode {
+        ProgressMode::None => None,
+        ProgressMode::Bar => {
+            let bar = indicatif::ProgressBar::new(0);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {pos}/{len} steps, {msg}, ETA {eta} (elapsed {elapsed})",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_prefix(name);
+            Some(Arc::new(move |p: &Progress| {
+                bar.set_length(p.steps_total);
+                bar.set_position(p.step);
+                bar.set_message(format!(
+                    "t = {:.3} s, {:.1} steps/s, PCG {}",
+                    p.time, p.steps_per_second, p.pcg_iterations
+                ));
+                if p.done {
+                    bar.finish();
+                }
+            }))
+        }
+        ProgressMode::Lines | ProgressMode::Json => {
+            let every = if mode == ProgressMode::Json { 1.0 } else { 10.0 };
+            let last = std::sync::Mutex::new(None::<std::time::Instant>);
+            Some(Arc::new(move |p: &Progress| {
+                let mut last = last.lock().expect("progress lock");
+                if !p.done && last.is_some_and(|t| t.elapsed().as_secs_f64() < every) {
+                    return;
+                }
+                *last = Some(std::time::Instant::now());
+                if mode == ProgressMode::Json {
+                    eprintln!("{}", serde_json::to_string(p).expect("progress serialises"));
+                } else {
+                    eprintln!(
+                        "[{name}] step {}/{} t = {:.4} s, {:.1} steps/s, ETA {:.0} s, PCG {}",
+                        p.step, p.steps_total, p.time, p.steps_per_second, p.eta_seconds, p.pcg_iterations
+                    );
+                }
+            }))
+        }
+    }
 }
 
 #[derive(Args)]
@@ -100,11 +172,13 @@ fn main() -> Result<()> {
         scene: SceneArgs { scene: None, set: Vec::new(), reynolds: None, resolution: None },
         out: None,
         quiet: false,
+        progress: None,
         resume: None,
         end: None,
     });
     match command {
-        Command::Run { scene, out, quiet, resume, end } => {
+        Command::Run { scene, out, quiet, progress, resume, end } => {
+            let mode = if quiet { ProgressMode::None } else { progress.unwrap_or(ProgressMode::Bar) };
             if let Some(dir) = resume {
                 anyhow::ensure!(
                     scene.scene.is_none(),
@@ -114,10 +188,11 @@ fn main() -> Result<()> {
                 let flag = interrupt.clone();
                 ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
                     .context("cannot install the Ctrl-C handler")?;
+                let name = dir.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
                 let summary = mps_driver::run::resume(
                     &dir,
                     end,
-                    &RunOptions { progress: !quiet, interrupt: Some(interrupt) },
+                    &RunOptions { progress: progress_sink(mode, &name), interrupt: Some(interrupt) },
                 )?;
                 println!(
                     "{}: status {}, {} steps, {:.2} s simulated; outputs in {}",
@@ -142,8 +217,10 @@ fn main() -> Result<()> {
                 ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
                     .context("cannot install the Ctrl-C handler")?;
             }
-            let summary = run(&scene, &out, &RunOptions { progress: !quiet, interrupt: Some(interrupt) })
-                .with_context(|| format!("run of {} failed", scene.name))?;
+            let options =
+                RunOptions { progress: progress_sink(mode, &scene.name), interrupt: Some(interrupt) };
+            let summary =
+                run(&scene, &out, &options).with_context(|| format!("run of {} failed", scene.name))?;
             println!(
                 "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
                 scene.name, summary.status, summary.steps, summary.simulated_time, summary.wall_seconds
@@ -167,7 +244,11 @@ fn main() -> Result<()> {
             } else {
                 println!("metrics: {}", serde_json::to_string_pretty(m)?);
             }
-            println!("outputs in {} (summary.json, series.csv, forces.csv for bodies)", out.display());
+            println!(
+                "outputs in {} (summary.json, series.csv, recording.mcap; forces.csv for bodies; ParaView frames with \
+                 --set output.frames_every=N)",
+                out.display()
+            );
             if summary.status == "interrupted" {
                 std::process::exit(130);
             }

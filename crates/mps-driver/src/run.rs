@@ -1,6 +1,7 @@
 //! Running a scene to its end: setup, checks, the time loop, outputs and `summary.json`.
 
 use crate::cases::{Observer, build};
+use crate::recording::RunRecording;
 use crate::scene::{Scene, SceneError};
 use crate::simulation::{PhaseTimes, Simulation, SimulationError, StepParameters};
 use mps_core::{ParticleKind, ReferenceConstants};
@@ -14,11 +15,33 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// A progress report of a running scene.
+#[derive(Clone, Debug, Serialize)]
+pub struct Progress {
+    /// Steps taken so far.
+    pub step: u64,
+    /// Steps the run will take.
+    pub steps_total: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps per second of wall time since this process started the run.
+    pub steps_per_second: f64,
+    /// Estimated wall seconds to the end at that rate.
+    pub eta_seconds: f64,
+    /// PCG iterations of the last pressure solve.
+    pub pcg_iterations: usize,
+    /// Whether this is the last report (the loop has ended).
+    pub done: bool,
+}
+
+/// Receives [`Progress`] reports: about four a second of wall time, and one when the loop ends.
+pub type ProgressSink = Arc<dyn Fn(&Progress) + Send + Sync>;
+
 /// Options of a run that are not part of the scene.
 #[derive(Clone, Default)]
 pub struct RunOptions {
-    /// Print a progress line now and then on stderr.
-    pub progress: bool,
+    /// Where progress reports go (none by default; the binary draws a bar or prints lines).
+    pub progress: Option<ProgressSink>,
     /// Set to stop the run after the current step (Ctrl-C).
     pub interrupt: Option<Arc<AtomicBool>>,
 }
@@ -43,6 +66,8 @@ pub struct Summary {
     pub status: String,
     /// Scene name.
     pub scene: String,
+    /// Program version and the commit it was built from.
+    pub program: String,
     /// Particle counts by kind.
     pub particles: Counts,
     /// Steps taken.
@@ -76,8 +101,9 @@ impl Summary {
     }
 }
 
-/// Checks the physical and numerical settings of a scene before anything runs.
-pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
+/// Spacing, density, viscosity and the time settings must be positive: checked before the geometry is
+/// built, so that the error names the scene field rather than a geometry parameter.
+fn check_positive(scene: &Scene) -> Result<(), SceneError> {
     let positive = |field: &str, v: f64| {
         if v > 0.0 && v.is_finite() {
             Ok(())
@@ -89,7 +115,12 @@ pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
     positive("density", scene.density)?;
     positive("viscosity", scene.viscosity)?;
     positive("time.dt", scene.time.dt)?;
-    positive("time.end", scene.time.end)?;
+    positive("time.end", scene.time.end)
+}
+
+/// Checks the physical and numerical settings of a scene before anything runs.
+pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
+    check_positive(scene)?;
     let l0 = scene.spacing;
     let dt = scene.time.dt;
     let courant = velocity_scale * dt / l0;
@@ -152,6 +183,7 @@ pub struct Prepared {
 
 /// Builds and checks everything for a scene.
 pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
+    check_positive(scene)?;
     let mut built = build(scene)?;
     validate(scene, built.velocity_scale)?;
     let observer = Observer::new(scene, &built);
@@ -248,6 +280,7 @@ fn run_loop(
     let mut summary = Summary {
         status: "running".into(),
         scene: scene.name.clone(),
+        program: format!("mps-driver {}", crate::recording::BUILD),
         particles: Counts::default(),
         steps: 0,
         simulated_time: 0.0,
@@ -315,6 +348,7 @@ fn run_loop(
     if resumed_at.is_none() {
         observer.observe(&simulation);
     }
+    let mut frame_vorticity = Vec::new();
     let mut frames = if scene.output.frames_every > 0 {
         // A resumed run starts a collection of its own, so the first one stays as it was.
         let name = match resumed_at {
@@ -322,8 +356,16 @@ fn run_loop(
             Some(step) => format!("particles-from-{step}"),
         };
         let mut series = mps_io::PvdSeries::create(out, &name).context("cannot start the .pvd collection")?;
-        series.write_frame(simulation.step, simulation.time, &simulation.particles)?;
+        write_frame(&mut series, &simulation, &mut frame_vorticity)?;
         Some(series)
+    } else {
+        None
+    };
+    let mut recording = if scene.output.recording {
+        let mut r = RunRecording::create(out, scene, &observer, resumed_at)
+            .context("cannot start the MCAP recording")?;
+        r.record_frame(&simulation)?;
+        Some(r)
     } else {
         None
     };
@@ -332,6 +374,19 @@ fn run_loop(
     let start = Instant::now();
     let first_step = simulation.step;
     let mut last_progress = Instant::now();
+    let mut last_iterations = 0;
+    let progress = |simulation: &Simulation, pcg_iterations: usize, done: bool| {
+        let rate = (simulation.step - first_step) as f64 / start.elapsed().as_secs_f64().max(1e-9);
+        Progress {
+            step: simulation.step,
+            steps_total,
+            time: simulation.time,
+            steps_per_second: rate,
+            eta_seconds: steps_total.saturating_sub(simulation.step) as f64 / rate.max(1e-9),
+            pcg_iterations,
+            done,
+        }
+    };
     let write_checkpoint = |simulation: &Simulation,
                             observer: &Observer,
                             summary: &Summary,
@@ -380,6 +435,9 @@ fn run_loop(
         if let Some(w) = observer_csv.as_mut() {
             observer.write_row(w)?;
         }
+        if let Some(r) = recording.as_mut() {
+            r.record_step(&simulation, &report, &observer)?;
+        }
         if simulation.step % scene.output.series_every.max(1) as u64 == 0 {
             writeln!(
                 series,
@@ -397,17 +455,23 @@ fn run_loop(
         if let Some(f) = frames.as_mut()
             && simulation.step.is_multiple_of(scene.output.frames_every as u64)
         {
-            f.write_frame(simulation.step, simulation.time, &simulation.particles)?;
+            write_frame(f, &simulation, &mut frame_vorticity)?;
         }
         if simulation.step % scene.output.flush_every.max(1) as u64 == 0 {
             series.flush()?;
             if let Some(w) = observer_csv.as_mut() {
                 w.flush()?;
             }
+            if let Some(r) = recording.as_mut() {
+                r.flush()?;
+            }
         }
         if scene.output.checkpoint_every > 0
             && simulation.step.is_multiple_of(scene.output.checkpoint_every as u64)
         {
+            if let Some(r) = recording.as_mut() {
+                r.flush()?;
+            }
             write_checkpoint(
                 &simulation,
                 &observer,
@@ -417,22 +481,17 @@ fn run_loop(
                 &mut observer_csv,
             )?;
         }
-        if options.progress && last_progress.elapsed().as_secs_f64() > 2.0 {
+        last_iterations = report.solve.iterations;
+        if let Some(sink) = &options.progress
+            && last_progress.elapsed().as_secs_f64() > 0.25
+        {
             last_progress = Instant::now();
-            let elapsed = start.elapsed().as_secs_f64();
-            let rate = (simulation.step - first_step) as f64 / elapsed;
-            eprintln!(
-                "[{}] step {}/{} t = {:.4} s, {:.1} steps/s, ETA {:.0} s, PCG {}",
-                scene.name,
-                simulation.step,
-                steps_total,
-                simulation.time,
-                rate,
-                (steps_total - simulation.step) as f64 / rate.max(1e-9),
-                report.solve.iterations
-            );
+            sink(&progress(&simulation, last_iterations, false));
         }
     };
+    if let Some(sink) = &options.progress {
+        sink(&progress(&simulation, last_iterations, true));
+    }
     series.flush()?;
     if let Some(w) = observer_csv.as_mut() {
         w.flush()?;
@@ -441,7 +500,13 @@ fn run_loop(
         && !simulation.step.is_multiple_of(scene.output.frames_every as u64)
     {
         // The final (or, after a failure, diagnostic) state.
-        f.write_frame(simulation.step, simulation.time, &simulation.particles)?;
+        write_frame(f, &simulation, &mut frame_vorticity)?;
+    }
+    if let Some(mut r) = recording.take() {
+        if !r.frame_due(simulation.step) {
+            r.record_frame(&simulation)?;
+        }
+        r.finish()?;
     }
     if outcome.is_ok() && scene.output.checkpoint_every > 0 {
         write_checkpoint(&simulation, &observer, &summary, iterations_sum, &mut series, &mut observer_csv)?;
@@ -472,4 +537,17 @@ fn run_loop(
 /// The default output folder of a scene: `results/NAME`.
 pub fn default_out(scene: &Scene) -> PathBuf {
     PathBuf::from("results").join(&scene.name)
+}
+
+/// Writes the current state as a ParaView frame, with the vorticity (computed into `vorticity`) as extra point
+/// data.
+fn write_frame(
+    series: &mut mps_io::PvdSeries,
+    simulation: &Simulation,
+    vorticity: &mut Vec<f64>,
+) -> Result<(), mps_io::IoError> {
+    simulation.vorticity_into(vorticity);
+    let extra = [mps_io::PointField { name: "vorticity", values: vorticity }];
+    series.write_frame_with(simulation.step, simulation.time, &simulation.particles, &extra)?;
+    Ok(())
 }

@@ -212,11 +212,27 @@ pub struct OutputSettings {
     /// end, so that `mps-driver run --resume DIR` can continue a killed run with bit-identical results.
     /// Default 1000; 0 for none.
     pub checkpoint_every: usize,
+    /// Write the MCAP recording `recording.mcap` for Foxglove: run metadata, the solver statistics and the
+    /// setup's time series (forces and probes) every step, and particle point clouds (see
+    /// `recording_frames_every`). Its chunks are flushed with the other outputs (`flush_every`, every
+    /// particle frame and every checkpoint), so a killed run leaves a file readable up to the last flush.
+    /// Default true.
+    pub recording: bool,
+    /// Particle point clouds in the recording every this many steps, plus the initial and the final state.
+    /// Default 100 (about 40 bytes a particle before compression); 0 for time series only.
+    pub recording_frames_every: usize,
 }
 
 impl Default for OutputSettings {
     fn default() -> Self {
-        Self { series_every: 1, flush_every: 100, frames_every: 0, checkpoint_every: 1000 }
+        Self {
+            series_every: 1,
+            flush_every: 100,
+            frames_every: 0,
+            checkpoint_every: 1000,
+            recording: true,
+            recording_frames_every: 100,
+        }
     }
 }
 
@@ -422,8 +438,7 @@ impl Scene {
             let fail = |message: String| SceneError::Override { assignment: assignment.clone(), message };
             let (path, value) =
                 assignment.split_once('=').ok_or_else(|| fail("expected path.to.field=value".into()))?;
-            let value: serde_json::Value =
-                serde_json::from_str(value).unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
+            let value = override_value(value);
             let mut node = &mut tree;
             let keys: Vec<&str> = path.split('.').collect();
             for (depth, key) in keys.iter().enumerate() {
@@ -468,5 +483,65 @@ impl Scene {
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
             .expect("a scene always serialises")
+    }
+}
+
+/// The value of a `--set path=value` override: JSON (`3`, `true`, `[1, 2]`, `null`), else RON (`(3.5, 0.3)`,
+/// `(start: 0.5, end: 3.0)`, an enum variant with fields such as `Custom(length: 20.0, height: 5.0, center:
+/// (6.0, 2.5))`, `Some(...)`, `None`), else the text as a string (a unit variant such as `Open`). Enum
+/// variants are recognised at the top of the value only; a nested one is set with its own `--set`.
+fn override_value(text: &str) -> serde_json::Value {
+    if let Ok(v) = serde_json::from_str(text) {
+        return v;
+    }
+    let text = text.trim();
+    let ident_len = text.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').count();
+    if ident_len > 0
+        && text.starts_with(|c: char| c.is_ascii_uppercase())
+        && text[ident_len..].starts_with('(')
+        && text.ends_with(')')
+    {
+        let (name, inner) = text.split_at(ident_len);
+        if name == "Some" {
+            return override_value(&inner[1..inner.len() - 1]);
+        }
+        if let Ok(v) = ron::from_str::<serde_json::Value>(inner) {
+            let v = match v {
+                // A newtype variant `Name((...))` or `Name(x)` reads as a one-element tuple.
+                serde_json::Value::Array(mut a) if a.len() == 1 => a.remove(0),
+                v => v,
+            };
+            return serde_json::json!({ name: v });
+        }
+    }
+    if text == "None" {
+        return serde_json::Value::Null;
+    }
+    if ident_len == text.len() {
+        // A unit variant (`Open`, `FreeSlip`): RON would read a bare name as a unit struct.
+        return serde_json::Value::String(text.to_string());
+    }
+    ron::from_str::<serde_json::Value>(text).unwrap_or_else(|_| serde_json::Value::String(text.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::override_value;
+    use serde_json::json;
+
+    #[test]
+    fn override_values_read_json_ron_and_enum_variants() {
+        assert_eq!(override_value("0.5"), json!(0.5));
+        assert_eq!(override_value("[1, 2]"), json!([1, 2]));
+        assert_eq!(override_value("(3.5, 0.3)"), json!([3.5, 0.3]));
+        assert_eq!(override_value("(start: 2.5, end: 4.0)"), json!({"start": 2.5, "end": 4.0}));
+        assert_eq!(
+            override_value("Custom(length: 20.0, height: 5.0, center: (6.0, 2.5))"),
+            json!({"Custom": {"length": 20.0, "height": 5.0, "center": [6.0, 2.5]}})
+        );
+        assert_eq!(override_value("Open"), json!("Open"));
+        assert_eq!(override_value("None"), json!(null));
+        assert_eq!(override_value("Some((amplitude: 0.1))"), json!({"amplitude": 0.1}));
+        assert_eq!(override_value("results/x"), json!("results/x"));
     }
 }

@@ -223,6 +223,12 @@ impl Simulation {
         Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants)
     }
 
+    /// Vorticity of the current state on fluid particles (zero elsewhere) into `out` (resized), for output.
+    pub fn vorticity_into(&self, out: &mut Vec<f64>) {
+        out.resize(self.particles.len(), 0.0);
+        self.operators().vorticity(&self.particles.velocity, out);
+    }
+
     /// Boundary data over the current state.
     pub fn boundary(&self) -> Boundary<'_> {
         Boundary {

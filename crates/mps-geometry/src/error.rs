@@ -54,7 +54,7 @@ pub enum GeometryError {
     /// The body's bounding box is not inside the domain. Bodies straddling a periodic seam are not
     /// supported: move the body or shift the domain.
     #[error(
-        "body {body} spans [{min}, {max}] but the domain is [{domain_min}, {domain_max}]; move the body \
+        "body {body} spans [{min:.4}, {max:.4}] but the domain is [{domain_min:.4}, {domain_max:.4}]; move the body \
          (body_min/body_max) inside the domain"
     )]
     BodyOutsideDomain {
@@ -72,7 +72,7 @@ pub enum GeometryError {
     /// The body surface comes closer than `needed` (three spacings) to the surface of a wall, so its
     /// three layers and the wall's would leave no proper fluid gap.
     #[error(
-        "body {body} comes within clearance = {clearance} m of wall {wall}; at least needed = {needed} m \
+        "body {body} comes within clearance = {clearance:.4} m of wall {wall}; at least needed = {needed:.4} m \
          (3 spacings) is required: move the body away from the wall or shrink it"
     )]
     BodyOverlapsWall {
@@ -88,7 +88,7 @@ pub enum GeometryError {
     },
     /// Two bodies come closer than three spacings to each other.
     #[error(
-        "body {body} comes within clearance = {clearance} m of body {other}; at least needed = {needed} m \
+        "body {body} comes within clearance = {clearance:.4} m of body {other}; at least needed = {needed:.4} m \
          (3 spacings) is required: move one of them"
     )]
     BodiesOverlap {

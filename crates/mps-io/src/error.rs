@@ -64,4 +64,65 @@ pub enum IoError {
         /// The name passed.
         name: String,
     },
+
+    /// An extra point-data array whose name is not usable.
+    #[error(
+        "point field name {name:?} is not usable: use a non-empty name of ASCII letters, digits and '_' that is \
+         not one of velocity, pressure, number_density, kind, body_id, id"
+    )]
+    InvalidFieldName {
+        /// The name passed.
+        name: String,
+    },
+
+    /// The MCAP writer failed.
+    #[error("cannot write the MCAP recording {path}: {message}")]
+    Mcap {
+        /// The recording's path.
+        path: std::path::PathBuf,
+        /// The writer's error.
+        message: String,
+    },
+
+    /// An extra point-data array of the wrong length.
+    #[error(
+        "point field `{name}` has {len} values but there are {expected} particles; give one per particle"
+    )]
+    ExtraFieldLength {
+        /// Name of the field.
+        name: String,
+        /// Its length.
+        len: usize,
+        /// The particle count.
+        expected: usize,
+    },
+
+    /// A `.vtp` or `.pvd` file could be read but is not a document this crate's reader understands: not
+    /// VTK XML, not PolyData / Collection, compressed, appended or big-endian data, an unknown `DataArray`
+    /// type, bad base64, a byte count that does not match the array size, or an unparsable number.
+    #[error(
+        "cannot read {}: {reason}; the reader accepts the VTK XML files written by mps-io (PolyData with \
+         inline binary or ascii, uncompressed, little-endian DataArrays, and .pvd collections)",
+        path.display()
+    )]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, in words.
+        reason: String,
+    },
+
+    /// A `.vtp` file lacks an array the reader needs (`Points`, the point data `velocity`, or the field
+    /// data `TimeValue`).
+    #[error(
+        "{} has no `{array}` array; it is not a particle frame written by mps-io's write_vtp (rewrite it \
+         with a current mps-driver run using --set output.frames_every=N)",
+        path.display()
+    )]
+    MissingArray {
+        /// The file.
+        path: PathBuf,
+        /// Name of the missing `DataArray`.
+        array: &'static str,
+    },
 }

@@ -24,8 +24,12 @@ mod atomic;
 mod base64;
 mod error;
 mod pvd;
+mod recording;
 mod vtp;
+mod vtp_read;
 
 pub use error::IoError;
 pub use pvd::{FRAMES_DIR, PvdSeries};
-pub use vtp::write_vtp;
+pub use recording::{ChannelId, Recording, number_object_schema};
+pub use vtp::{PointField, write_vtp, write_vtp_with};
+pub use vtp_read::{Frame, read_pvd, read_vtp};

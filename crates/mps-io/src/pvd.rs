@@ -1,7 +1,7 @@
 //! A run's frames as a ParaView collection (`.pvd`) that is valid after every frame.
 
 use crate::atomic::write_atomic;
-use crate::{IoError, write_vtp};
+use crate::{IoError, PointField, write_vtp_with};
 use mps_core::Particles;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -54,15 +54,26 @@ impl PvdSeries {
     }
 
     /// Writes `particles` at simulation time `time` (s) as frame `step` to `DIR/frames/NAME_STEP.vtp`
-    /// (step zero-padded to six digits, wider if needed; see [`write_vtp`] for the layout), then rewrites
+    /// (step zero-padded to six digits, wider if needed; see [`crate::write_vtp`] for the layout), then rewrites
     /// `DIR/NAME.pvd` to list it. Returns the path of the frame file.
     ///
     /// Writing a step that is already listed replaces that entry (and file). If the frame cannot be
     /// written the collection is not changed.
     pub fn write_frame(&mut self, step: u64, time: f64, particles: &Particles) -> Result<PathBuf, IoError> {
+        self.write_frame_with(step, time, particles, &[])
+    }
+
+    /// [`PvdSeries::write_frame`] with extra scalar point data (see [`write_vtp_with`]).
+    pub fn write_frame_with(
+        &mut self,
+        step: u64,
+        time: f64,
+        particles: &Particles,
+        extra: &[PointField<'_>],
+    ) -> Result<PathBuf, IoError> {
         let file = format!("{FRAMES_DIR}/{}_{step:06}.vtp", self.name);
         let path = self.dir.join(FRAMES_DIR).join(format!("{}_{step:06}.vtp", self.name));
-        write_vtp(&path, time, particles)?;
+        write_vtp_with(&path, time, particles, extra)?;
         let frame = Frame { step, time, file };
         match self.frames.iter_mut().find(|f| f.step == step) {
             Some(existing) => *existing = frame,

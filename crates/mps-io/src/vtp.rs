@@ -24,9 +24,37 @@ use std::path::Path;
 /// Errors: a `Particles` field of the wrong length, a body id above `i32::MAX` (other than `NO_BODY`) or a
 /// non-finite `time` are refused before anything is written; otherwise any file-system failure.
 pub fn write_vtp(path: impl AsRef<Path>, time: f64, particles: &Particles) -> Result<(), IoError> {
-    let xml = vtp_string(time, particles)?;
+    write_vtp_with(path, time, particles, &[])
+}
+
+/// A further per-particle scalar written as Float64 point data beside the standard fields (for example the
+/// vorticity a driver computes for output). `values` is in particle storage order, like the fields of
+/// [`Particles`]; the writer reorders it by `id` with the rest.
+#[derive(Clone, Copy, Debug)]
+pub struct PointField<'a> {
+    /// Name of the array in the file: ASCII letters, digits and `_`, not one of the standard names.
+    pub name: &'a str,
+    /// One value per particle, in storage order.
+    pub values: &'a [f64],
+}
+
+/// [`write_vtp`] with `extra` scalar point-data arrays after the standard ones.
+///
+/// Errors: as [`write_vtp`], plus an extra field whose length is not the particle count or whose name is
+/// empty, not `[A-Za-z0-9_]`, or one of the standard names.
+pub fn write_vtp_with(
+    path: impl AsRef<Path>,
+    time: f64,
+    particles: &Particles,
+    extra: &[PointField<'_>],
+) -> Result<(), IoError> {
+    let xml = vtp_string(time, particles, extra)?;
     write_atomic(path.as_ref(), xml.as_bytes())
 }
+
+/// Names the writer uses itself.
+const STANDARD_NAMES: [&str; 7] =
+    ["velocity", "pressure", "number_density", "kind", "body_id", "id", "Points"];
 
 /// Checks that every field of `particles` has one entry per particle.
 fn check_lengths(p: &Particles) -> Result<(), IoError> {
@@ -47,11 +75,26 @@ fn check_lengths(p: &Particles) -> Result<(), IoError> {
 }
 
 /// Builds the whole `.vtp` document in memory.
-fn vtp_string(time: f64, p: &Particles) -> Result<String, IoError> {
+fn vtp_string(time: f64, p: &Particles, extra: &[PointField<'_>]) -> Result<String, IoError> {
     if !time.is_finite() {
         return Err(IoError::NonFiniteTime { time });
     }
     check_lengths(p)?;
+    for f in extra {
+        let valid = !f.name.is_empty()
+            && f.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            && !STANDARD_NAMES.contains(&f.name);
+        if !valid {
+            return Err(IoError::InvalidFieldName { name: f.name.to_owned() });
+        }
+        if f.values.len() != p.len() {
+            return Err(IoError::ExtraFieldLength {
+                name: f.name.to_owned(),
+                len: f.values.len(),
+                expected: p.len(),
+            });
+        }
+    }
     let n = p.len();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| p.id[i]);
@@ -93,6 +136,9 @@ fn vtp_string(time: f64, p: &Particles) -> Result<String, IoError> {
     data_array(&mut s, 8, "UInt8", "kind", 1, "", &kind);
     data_array(&mut s, 8, "Int32", "body_id", 1, "", &bytes(body_id));
     data_array(&mut s, 8, "UInt32", "id", 1, "", &bytes(order.iter().map(|&i| p.id[i])));
+    for f in extra {
+        data_array(&mut s, 8, "Float64", f.name, 1, "", &bytes(order.iter().map(|&i| f.values[i])));
+    }
     s.push_str("      </PointData>\n");
 
     s.push_str("      <Points>\n");

@@ -148,6 +148,28 @@ impl<'a> Operators<'a> {
         });
     }
 
+    /// Vorticity `dv/dx - du/dy` (1/s) on fluid particles (zero elsewhere): the curl of the Eq. 5 gradient
+    /// applied to each velocity component, over all neighbours (boundary particles present their prescribed
+    /// velocity, so a no-slip wall shows its boundary-layer vorticity). For output only; the time step does not
+    /// use it.
+    pub fn vorticity(&self, velocity: &[DVec2], out: &mut [f64]) {
+        let re = self.constants.gradient_radius;
+        let c = self.constants.gradient_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, w)| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                *w = 0.0;
+                return;
+            }
+            let mut sum = 0.0;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                let du = velocity[nb.j] - velocity[i];
+                sum += (du.y * nb.displacement.x - du.x * nb.displacement.y) * weight(nb.distance, re)
+                    / (nb.distance * nb.distance);
+            }
+            *w = c * sum;
+        });
+    }
+
     /// Laplacian of a scalar field, Eq. 6 with the Laplacian radius and lattice `lambda`, for every particle
     /// with all neighbours.
     pub fn laplacian(&self, field: &[f64], out: &mut [f64]) {

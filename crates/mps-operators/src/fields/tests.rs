@@ -87,6 +87,23 @@ fn gradient_of_a_linear_field_is_exact() {
 }
 
 #[test]
+fn vorticity_of_linear_flows_is_exact() {
+    // Same lattice identity as the gradient: a linear velocity field has its curl reproduced exactly.
+    // Solid-body rotation u = omega (-y, x) has vorticity 2 omega; pure shear u = (s y, 0) has -s.
+    let l = lattice(24, 24, 0.1, [false, false]);
+    for (velocity, expected) in [
+        (l.positions.iter().map(|p| 1.5 * DVec2::new(-p.y, p.x)).collect::<Vec<_>>(), 3.0),
+        (l.positions.iter().map(|p| DVec2::new(4.0 * p.y, 0.0)).collect(), -4.0),
+    ] {
+        let mut w = vec![0.0; velocity.len()];
+        l.ops().vorticity(&velocity, &mut w);
+        for i in l.interior(2.2 * 0.1) {
+            assert!((w[i] - expected).abs() < 1e-10, "particle {i}: {} against {expected}", w[i]);
+        }
+    }
+}
+
+#[test]
 fn periodic_laplacian_of_a_sine_wave_converges() {
     // -k^2 sin(k y): the lattice Laplacian's error is O((k l0)^2); at k l0 = 2 pi / 40 a relative error below
     // 2 % (the measured value is about 0.3 %) shows the seam rows are treated like every other row.
