@@ -182,6 +182,31 @@ fn impossible_or_unstable_settings_are_refused_with_the_field_and_the_limit() {
 }
 
 #[test]
+fn a_time_step_beyond_the_courant_limit_is_refused_or_adapted() {
+    // dt = 0.02 s at D/dp = 10 is Courant 1.0 at the 5 m/s velocity scale (limit 0.5): refused as it is;
+    // with adaptive stepping the run completes and every step stays near the 0.2 target (the step is
+    // chosen on the speed before it, checked here on the speed after it).
+    let scene = repo().join("tests/scenes/small_tunnel.ron");
+    let fixed = Scene::load(&scene).unwrap().with_overrides(&["time.dt=0.02".to_string()]).unwrap();
+    let err = mps_driver::run::prepare(&fixed).err().expect("refused").to_string();
+    assert!(err.contains("Courant number 1.000"), "{err}");
+    let (summary, out) =
+        run_scene_file(&scene, &["time.dt=0.02", "time.adaptive=Some(())", "time.end=1.0"], "adaptive");
+    assert_eq!(summary["status"], "ok");
+    assert!((summary["simulated_time"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut previous = 0.0;
+    for line in series.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        let (time, max_speed) = (f[1], f[6]);
+        let courant = max_speed * (time - previous) / 0.1;
+        assert!(courant < 0.25, "Courant {courant} at t = {time}");
+        previous = time;
+    }
+    assert!(metric(&summary, "time_step_smallest") < 0.01, "the step never adapted");
+}
+
+#[test]
 fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
     // 2000 steps at U = 3 m/s through an 8 m period: every particle is re-injected at the inlet several
     // times. Nothing may be lost, nothing may enter the body, and forces.csv has one row a step.

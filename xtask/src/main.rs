@@ -16,6 +16,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 mod plot;
+mod render;
 
 #[derive(Parser)]
 #[command(name = "xtask", about = "Project automation for the MPS recirculation code")]
@@ -28,6 +29,9 @@ struct Cli {
 enum Task {
     /// The Strouhal-versus-Reynolds sweep of the seed paper (Table 4 plus Re = 200).
     Sweep(SweepArgs),
+    /// PNG pictures of a run folder: particles coloured by speed, pressure and vorticity, streamlines
+    /// near the body, and the drag and lift series raw and filtered.
+    Render(render::RenderArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
@@ -75,6 +79,7 @@ struct Case {
 fn main() -> Result<()> {
     match Cli::parse().command {
         Task::Sweep(args) => sweep(args),
+        Task::Render(args) => render::render(args),
     }
 }
 

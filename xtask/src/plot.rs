@@ -59,7 +59,9 @@ fn curve(a: f64, b: f64, f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn register_fonts() {
+/// Registers the bundled DejaVu Sans as the `sans-serif` family for every style (once per process), so that
+/// plotters' `ab_glyph` text needs no system fonts.
+pub(crate) fn register_fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for style in [FontStyle::Normal, FontStyle::Bold, FontStyle::Italic, FontStyle::Oblique] {

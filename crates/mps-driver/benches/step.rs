@@ -68,6 +68,7 @@ fn parameters(dt: f64, preconditioner: Preconditioner) -> StepParameters {
         pressure,
         free_surface_threshold: None,
         collision: Some(CollisionModel::default()),
+        shifting: None,
         wall_models: [WallModel::FreeSlip; 2].into(),
         numerics: Numerics::default(),
     }

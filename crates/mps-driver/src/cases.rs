@@ -80,11 +80,25 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
                 forcing: None,
             })
         }
-        Setup::ShearWave(s) => {
+        Setup::ShearWave(s) | Setup::TaylorGreen(s) => {
             let mut geometry = periodic_box(s.cells, s.cells, l0).map_err(|e| geometry_error("setup", e))?;
-            let side = s.cells as f64 * l0;
-            for (x, u) in geometry.particles.position.iter().zip(geometry.particles.velocity.iter_mut()) {
-                *u = DVec2::new(s.amplitude * (2.0 * PI * x.y / side).sin(), 0.0);
+            let k = 2.0 * PI / (s.cells as f64 * l0);
+            let taylor_green = matches!(scene.setup, Setup::TaylorGreen(_));
+            let p = &mut geometry.particles;
+            for i in 0..p.len() {
+                let x = p.position[i];
+                if taylor_green {
+                    p.velocity[i] = s.amplitude
+                        * DVec2::new(-(k * x.x).cos() * (k * x.y).sin(), (k * x.x).sin() * (k * x.y).cos());
+                    // The analytic pressure, so that the first step starts from the right field.
+                    p.pressure[i] = -0.25
+                        * scene.density
+                        * s.amplitude
+                        * s.amplitude
+                        * ((2.0 * k * x.x).cos() + (2.0 * k * x.y).cos());
+                } else {
+                    p.velocity[i] = DVec2::new(s.amplitude * (k * x.y).sin(), 0.0);
+                }
             }
             Ok(Built {
                 particles: geometry.particles.clone(),
@@ -218,6 +232,17 @@ pub enum Observer {
     },
     /// Force and probe history of a cylinder run.
     Cylinder(Box<CylinderObserver>),
+    /// Kinetic energy history of the Taylor-Green vortex.
+    TaylorGreen {
+        /// Setup.
+        setup: ShearWaveSetup,
+        /// (t, KE).
+        history: Vec<(f64, f64)>,
+        /// Viscosity.
+        viscosity: f64,
+        /// Box side.
+        side: f64,
+    },
     /// Kinetic energy history.
     ShearWave {
         /// Setup.
@@ -266,6 +291,12 @@ impl Observer {
                 viscosity: scene.viscosity,
                 side: s.cells as f64 * scene.spacing,
             },
+            Setup::TaylorGreen(s) => Observer::TaylorGreen {
+                setup: *s,
+                history: Vec::new(),
+                viscosity: scene.viscosity,
+                side: s.cells as f64 * scene.spacing,
+            },
         }
     }
 
@@ -288,7 +319,9 @@ impl Observer {
                     *next += 1;
                 }
             }
-            Observer::ShearWave { history, .. } => history.push((sim.time, sim.kinetic_energy())),
+            Observer::ShearWave { history, .. } | Observer::TaylorGreen { history, .. } => {
+                history.push((sim.time, sim.kinetic_energy()))
+            }
             Observer::Cylinder(c) => c.observe(sim),
         }
     }
@@ -365,6 +398,26 @@ impl Observer {
                 m.insert("decay_rate".into(), json!(rate));
                 m.insert("decay_rate_expected".into(), json!(expected));
                 m.insert("decay_rate_error".into(), json!((rate - expected) / expected));
+            }
+            Observer::TaylorGreen { history, viscosity, side, setup } => {
+                // Analytic (reference-data.md): KE ~ exp(2 b t), b = -8 pi^2 nu / L^2; the amplitude falls by
+                // e at t = L^2 / (8 pi^2 nu) = Re / (8 pi^2) for L = U = 1: the fit window.
+                let expected = 16.0 * PI * PI * viscosity / (side * side);
+                let window = side * side / (8.0 * PI * PI * viscosity);
+                let fitted: Vec<(f64, f64)> = history.iter().copied().filter(|(t, _)| *t <= window).collect();
+                let rate = decay_rate(&fitted);
+                let reached = history.last().map_or(0.0, |h| h.0);
+                m.insert("reynolds".into(), json!(setup.amplitude * *side / *viscosity));
+                m.insert("decay_rate".into(), json!(rate));
+                m.insert("decay_rate_expected".into(), json!(expected));
+                m.insert("decay_rate_error".into(), json!((rate - expected) / expected));
+                m.insert("fit_window_end".into(), json!(window));
+                m.insert("fit_window_covered".into(), json!((reached / window).min(1.0)));
+                if let Some(&(_, e0)) = history.first() {
+                    let (t, e) = *history.last().expect("non-empty");
+                    m.insert("kinetic_energy_ratio_final".into(), json!(e / e0));
+                    m.insert("kinetic_energy_ratio_expected".into(), json!((-expected * t).exp()));
+                }
             }
             Observer::Cylinder(c) => c.metrics(sim, &mut m),
         }

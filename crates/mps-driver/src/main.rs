@@ -312,6 +312,24 @@ fn main() -> Result<()> {
             }
             let memory = c.total as f64 * 1.2e3;
             println!("memory estimate: {:.0} MB", memory / 1e6);
+            // Throughput measured on the reference 2-core machine (docs/performance.md): about 2e5
+            // particle-steps per second for 7k-26k particles with the multigrid-preconditioned solve.
+            let steps = (scene.time.end / scene.time.dt).round();
+            let seconds = c.total as f64 * steps / 2.0e5;
+            println!(
+                "time estimate: {:.0} min at 2e5 particle-steps/s (2 cores; see docs/performance.md)",
+                seconds / 60.0
+            );
+            let outputs = if scene.output.recording { "recording.mcap, " } else { "" };
+            println!(
+                "outputs: summary.json, series.csv, {outputs}checkpoint.json every {} steps{}",
+                scene.output.checkpoint_every,
+                if scene.output.frames_every > 0 {
+                    format!(", ParaView frames every {} steps", scene.output.frames_every)
+                } else {
+                    String::new()
+                }
+            );
             Ok(())
         }
     }

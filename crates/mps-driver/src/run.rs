@@ -88,6 +88,8 @@ pub struct Summary {
     pub dt: f64,
     /// Phase timings (s).
     pub timings: PhaseTimes,
+    /// Peak resident memory of the process (MB, `VmHWM` of `/proc/self/status`; null where unavailable).
+    pub peak_memory_mb: Option<f64>,
     /// The setup's figures.
     pub metrics: Map<String, Value>,
 }
@@ -123,8 +125,21 @@ pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
     check_positive(scene)?;
     let l0 = scene.spacing;
     let dt = scene.time.dt;
+    if let Some(a) = scene.time.adaptive {
+        // The step adapts to the limits, so only the targets themselves are checked.
+        let fraction = |field: &str, v: f64, max: f64| {
+            if v > 0.0 && v <= max {
+                Ok(())
+            } else {
+                Err(SceneError::invalid(field, v, format!("must lie in (0, {max}]")))
+            }
+        };
+        fraction("time.adaptive.courant", a.courant, scene.time.max_courant)?;
+        fraction("time.adaptive.diffusion_number", a.diffusion_number, scene.time.max_diffusion_number)?;
+        fraction("time.adaptive.min_fraction", a.min_fraction, 1.0)?;
+    }
     let courant = velocity_scale * dt / l0;
-    if courant > scene.time.max_courant {
+    if scene.time.adaptive.is_none() && courant > scene.time.max_courant {
         return Err(SceneError::invalid(
             "time.dt",
             dt,
@@ -137,7 +152,7 @@ pub fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneError> {
         ));
     }
     let diffusion = scene.viscosity * dt / (l0 * l0);
-    if diffusion > scene.time.max_diffusion_number {
+    if scene.time.adaptive.is_none() && diffusion > scene.time.max_diffusion_number {
         return Err(SceneError::invalid(
             "time.dt",
             dt,
@@ -198,6 +213,7 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
         pressure: scene.pressure,
         free_surface_threshold: scene.free_surface.map(|f| f.threshold),
         collision: scene.collision,
+        shifting: scene.shifting,
         wall_models: std::mem::take(&mut built.wall_models).into(),
         numerics: scene.numerics,
     };
@@ -291,6 +307,7 @@ fn run_loop(
         particle_steps_per_second: 0.0,
         dt: scene.time.dt,
         timings: PhaseTimes::default(),
+        peak_memory_mb: None,
         metrics: Map::new(),
     };
     let Prepared { mut simulation, mut observer, counts } = match prepare(scene) {
@@ -370,12 +387,13 @@ fn run_loop(
         None
     };
 
-    let steps_total = (scene.time.end / scene.time.dt).round() as u64;
+    let mut steps_total = (scene.time.end / scene.time.dt).round() as u64;
+    let (mut dt_smallest, mut dt_largest) = (f64::INFINITY, 0.0f64);
     let start = Instant::now();
     let first_step = simulation.step;
     let mut last_progress = Instant::now();
     let mut last_iterations = 0;
-    let progress = |simulation: &Simulation, pcg_iterations: usize, done: bool| {
+    let progress = |simulation: &Simulation, steps_total: u64, pcg_iterations: usize, done: bool| {
         let rate = (simulation.step - first_step) as f64 / start.elapsed().as_secs_f64().max(1e-9);
         Progress {
             step: simulation.step,
@@ -415,8 +433,24 @@ fn run_loop(
         Ok(())
     };
     let outcome: Result<(), SimulationError> = loop {
-        if simulation.step >= steps_total {
+        let finished = match scene.time.adaptive {
+            None => simulation.step >= steps_total,
+            Some(_) => simulation.time >= scene.time.end - 1e-9 * scene.time.dt,
+        };
+        if finished {
             break Ok(());
+        }
+        if let Some(a) = scene.time.adaptive {
+            let remaining = scene.time.end - simulation.time;
+            match simulation.adaptive_dt(a, scene.time.dt, remaining) {
+                Ok(dt) => {
+                    simulation.parameters.dt = dt;
+                    dt_smallest = dt_smallest.min(dt);
+                    dt_largest = dt_largest.max(dt);
+                    steps_total = simulation.step + 1 + ((remaining - dt) / dt).max(0.0).ceil() as u64;
+                }
+                Err(e) => break Err(e),
+            }
         }
         if options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
             summary.status = "interrupted".into();
@@ -486,11 +520,11 @@ fn run_loop(
             && last_progress.elapsed().as_secs_f64() > 0.25
         {
             last_progress = Instant::now();
-            sink(&progress(&simulation, last_iterations, false));
+            sink(&progress(&simulation, steps_total, last_iterations, false));
         }
     };
     if let Some(sink) = &options.progress {
-        sink(&progress(&simulation, last_iterations, true));
+        sink(&progress(&simulation, steps_total, last_iterations, true));
     }
     series.flush()?;
     if let Some(w) = observer_csv.as_mut() {
@@ -518,7 +552,15 @@ fn run_loop(
     summary.pressure_iterations_mean = iterations_sum as f64 / simulation.step.max(1) as f64;
     summary.particle_steps_per_second = (counts.total as f64 * simulation.step as f64) / wall.max(1e-12);
     summary.timings = simulation.timings;
+    summary.peak_memory_mb = peak_memory_mb();
     summary.metrics = observer.metrics(&simulation);
+    if scene.time.adaptive.is_some() && dt_largest > 0.0 {
+        summary.metrics.insert("time_step_smallest".into(), json!(dt_smallest));
+        summary.metrics.insert("time_step_largest".into(), json!(dt_largest));
+        summary
+            .metrics
+            .insert("time_step_mean".into(), json!(simulation.time / simulation.step.max(1) as f64));
+    }
     summary
         .metrics
         .insert("fluid_particles_final".into(), json!(simulation.particles.count(ParticleKind::Fluid)));
@@ -550,4 +592,12 @@ fn write_frame(
     let extra = [mps_io::PointField { name: "vorticity", values: vorticity }];
     series.write_frame_with(simulation.step, simulation.time, &simulation.particles, &extra)?;
     Ok(())
+}
+
+/// Peak resident set size of this process in MB, from `/proc/self/status` (Linux).
+fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }

@@ -96,6 +96,10 @@ pub struct Scene {
     /// Collision safety net; `None` (the default) disables it.
     #[serde(default)]
     pub collision: Option<CollisionModel>,
+    /// Particle shifting with the velocity correction (`Some(())` for the defaults: coefficient 0.04, cap
+    /// 0.1 l0); `None` (the default) disables it. Free-surface particles never shift.
+    #[serde(default)]
+    pub shifting: Option<mps_operators::ShiftingModel>,
     /// Numerical housekeeping and blow-up limits.
     #[serde(default)]
     pub numerics: Numerics,
@@ -123,6 +127,30 @@ pub struct TimeControl {
     /// lattice Laplacian is lambda / (2 d l0^2) = 0.61; the margin covers disorder).
     #[serde(default = "default_diffusion")]
     pub max_diffusion_number: f64,
+    /// Adaptive stepping: `None` (the default) keeps `dt` fixed, as the paper did; `Some(())` takes each
+    /// step as the largest one the limits below allow, with `dt` as the upper bound.
+    #[serde(default)]
+    pub adaptive: Option<AdaptiveStep>,
+}
+
+/// Adaptive time step: `dt_n = min(dt, courant l0 / u_max, diffusion_number l0^2 / nu)` with `u_max` the
+/// largest fluid speed of the current state, and the last step shortened to land on `end`. A step below
+/// `min_dt` stops the run with an error (the flow is running away) instead of crawling on.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdaptiveStep {
+    /// Target Courant number `u_max dt / l0`. Default 0.2 (the paper's fixed step is 0.2 at 5 m/s).
+    pub courant: f64,
+    /// Target diffusion number `nu dt / l0^2`. Default 0.1.
+    pub diffusion_number: f64,
+    /// Smallest accepted step as a fraction of `dt`. Default 0.01.
+    pub min_fraction: f64,
+}
+
+impl Default for AdaptiveStep {
+    fn default() -> Self {
+        Self { courant: 0.2, diffusion_number: 0.1, min_fraction: 0.01 }
+    }
 }
 
 fn default_courant() -> f64 {
@@ -142,6 +170,10 @@ pub struct PressureModel {
     pub compressibility: f64,
     /// Pair form of the pressure gradient. Default `MinimumPressure`.
     pub gradient: GradientForm,
+    /// Multiply the pressure gradient (and the velocity gradient of the shifting correction) by the
+    /// corrective matrix, which makes it exact for linear fields on a disordered arrangement (Khayyer & Gotoh
+    /// 2011). Default false (the paper's Eq. 5).
+    pub corrected_gradient: bool,
     /// Clamp negative pressures to zero after the solve (free-surface practice). Default false: in a
     /// submerged flow vortex cores go below the reference.
     pub clamp_negative: bool,
@@ -155,6 +187,7 @@ impl Default for PressureModel {
             source: SourceTerm::default(),
             compressibility: 0.0,
             gradient: GradientForm::default(),
+            corrected_gradient: false,
             clamp_negative: false,
             solver: SolverSettings::default(),
         }
@@ -247,6 +280,10 @@ pub enum Setup {
     Poiseuille(PoiseuilleSetup),
     /// Decaying shear wave `u = U sin(2 pi y / L)` in a doubly periodic box. Metric `decay_rate_error`.
     ShearWave(ShearWaveSetup),
+    /// The 2-D Taylor-Green vortex `u = -U cos(2 pi x / L) sin(2 pi y / L)`, `v = U sin(2 pi x / L)
+    /// cos(2 pi y / L)` in a doubly periodic box, the stabilisation benchmark. Metric `decay_rate_error` of
+    /// the kinetic energy against `16 pi^2 nu / L^2`, fitted over the first e-fold of the amplitude.
+    TaylorGreen(ShearWaveSetup),
     /// Flow past a fixed circular cylinder in a recirculation tunnel (seed paper sections 3-4). Metrics
     /// `strouhal`, `cd_mean`, `cl_rms`, `cl_amplitude`, the pressure and viscous drag parts and the base
     /// pressure.
@@ -397,7 +434,7 @@ pub struct PoiseuilleSetup {
     pub sample_times: Vec<f64>,
 }
 
-/// Decaying shear wave.
+/// Decaying shear wave or Taylor-Green vortex.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShearWaveSetup {
@@ -495,6 +532,10 @@ fn override_value(text: &str) -> serde_json::Value {
         return v;
     }
     let text = text.trim();
+    if text == "()" {
+        // `Some(())` in a scene file: a structure with every field at its default.
+        return serde_json::json!({});
+    }
     let ident_len = text.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').count();
     if ident_len > 0
         && text.starts_with(|c: char| c.is_ascii_uppercase())
@@ -542,6 +583,7 @@ mod tests {
         assert_eq!(override_value("Open"), json!("Open"));
         assert_eq!(override_value("None"), json!(null));
         assert_eq!(override_value("Some((amplitude: 0.1))"), json!({"amplitude": 0.1}));
+        assert_eq!(override_value("Some(())"), json!({}));
         assert_eq!(override_value("results/x"), json!("results/x"));
     }
 }

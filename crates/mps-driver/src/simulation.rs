@@ -1,18 +1,18 @@
 //! The semi-implicit MPS time step (paper section 2, Fig. 1): explicit viscosity and forces, prediction,
 //! number density, implicit pressure, pressure-gradient correction.
 
-use glam::DVec2;
+use glam::{DMat2, DVec2};
 use mps_conditioner::Recirculation;
 use mps_core::{Domain, ParticleKind, Particles, PermuteScratch, ReferenceConstants};
 use mps_neighbours::{NeighbourError, NeighbourList};
-use mps_operators::{Boundary, CollisionModel, GradientForm, Operators, WallModel};
+use mps_operators::{Boundary, CollisionModel, GradientForm, Operators, ShiftingModel, WallModel};
 use mps_pressure::{PressureError, PressureInputs, PressureSystem, SolveReport, SourceTerm};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use thiserror::Error;
 
-use crate::scene::{Numerics, PressureModel};
+use crate::scene::{AdaptiveStep, Numerics, PressureModel};
 
 /// Why a run stopped before its end time.
 #[derive(Debug, Error)]
@@ -68,6 +68,8 @@ pub struct StepParameters {
     pub free_surface_threshold: Option<f64>,
     /// Collision model, if enabled.
     pub collision: Option<CollisionModel>,
+    /// Particle shifting after the correction, if any.
+    pub shifting: Option<ShiftingModel>,
     /// Wall model by body id (shared: the step reads it while the particles change).
     pub wall_models: std::sync::Arc<[WallModel]>,
     /// Housekeeping.
@@ -155,6 +157,8 @@ struct Scratch {
     minimum: Vec<f64>,
     divergence: Vec<f64>,
     dirichlet: Vec<bool>,
+    shift: Vec<DVec2>,
+    velocity_gradient: Vec<DMat2>,
     order: Vec<u32>,
     permute: PermuteScratch,
 }
@@ -196,6 +200,10 @@ impl Simulation {
         s.minimum.resize(n, 0.0);
         s.divergence.resize(n, 0.0);
         s.dirichlet.resize(n, false);
+        if sim.parameters.shifting.is_some() {
+            s.shift.resize(n, DVec2::ZERO);
+            s.velocity_gradient.resize(n, DMat2::ZERO);
+        }
         // Initial number density (for outputs and the first diagnostics).
         sim.rebuild_neighbours()?;
         let ops =
@@ -223,10 +231,61 @@ impl Simulation {
         Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants)
     }
 
+    /// Largest fluid speed of the current state (m/s) and the particle that has it (deterministic: ties go
+    /// to the lower storage index).
+    pub fn max_fluid_speed(&self) -> (f64, Option<usize>) {
+        let p = &self.particles;
+        let (i, speed) = (0..p.len())
+            .into_par_iter()
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| (i, p.velocity[i].length()))
+            .reduce(|| (usize::MAX, 0.0), |a, b| if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a });
+        (speed, (i != usize::MAX).then_some(i))
+    }
+
+    /// The adaptive time step for the current state (see [`AdaptiveStep`]): `min(dt_max, courant l0 /
+    /// u_max, diffusion l0^2 / nu, remaining)`, or an error when it falls below `min_fraction dt_max`.
+    pub fn adaptive_dt(
+        &self,
+        adaptive: AdaptiveStep,
+        dt_max: f64,
+        remaining: f64,
+    ) -> Result<f64, SimulationError> {
+        let l0 = self.constants.spacing;
+        let (u_max, fastest) = self.max_fluid_speed();
+        let mut dt = dt_max;
+        if u_max > 0.0 {
+            dt = dt.min(adaptive.courant * l0 / u_max);
+        }
+        if self.parameters.viscosity > 0.0 {
+            dt = dt.min(adaptive.diffusion_number * l0 * l0 / self.parameters.viscosity);
+        }
+        let limit = adaptive.min_fraction * dt_max;
+        if dt < limit {
+            let p = &self.particles;
+            return Err(SimulationError::BlowUp {
+                step: self.step,
+                time: self.time,
+                reason: format!(
+                    "the adaptive time step fell to {dt:.3e} s, below time.adaptive.min_fraction x dt = {limit:.3e} s \
+                     (fluid speed {u_max:.4e} m/s)"
+                ),
+                particles: fastest.map_or(String::new(), |i| {
+                    format!("id {} at ({:.4}, {:.4})", p.id[i], p.position[i].x, p.position[i].y)
+                }),
+            });
+        }
+        // Land on the end time instead of overshooting it (but never take a sliver of a step).
+        if remaining > 0.0 && remaining < 1.5 * dt {
+            dt = if remaining <= dt { remaining } else { 0.5 * remaining };
+        }
+        Ok(dt)
+    }
+
     /// Vorticity of the current state on fluid particles (zero elsewhere) into `out` (resized), for output.
     pub fn vorticity_into(&self, out: &mut Vec<f64>) {
         out.resize(self.particles.len(), 0.0);
-        self.operators().vorticity(&self.particles.velocity, out);
+        self.operators().vorticity(&self.particles.velocity, &self.boundary(), out);
     }
 
     /// Boundary data over the current state.
@@ -447,6 +506,7 @@ impl Simulation {
                 &self.particles.pressure,
                 &self.scratch.minimum,
                 form,
+                p.pressure.corrected_gradient,
                 &mut self.scratch.gradient,
             );
         }
@@ -467,6 +527,9 @@ impl Simulation {
                     }
                 });
         }
+        if let Some(shift) = p.shifting {
+            report.extra_rebuilds += self.shift_particles(shift)?;
+        }
         // Recirculation bookkeeping on the completed step (paper sections 3.2-3.3): the warm-up cap
         // u_x <= U, or the transverse reset of particles that crossed x0 during the step.
         if let Some(rec) = &self.recirculation {
@@ -486,6 +549,49 @@ impl Simulation {
         report.max_speed = self.check_state()?;
         self.timings.checks += t5.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// Particle shifting with the velocity correction ([`ShiftingModel`]) on the corrected state. Returns
+    /// the number of extra neighbour rebuilds it needed.
+    fn shift_particles(&mut self, shift: ShiftingModel) -> Result<usize, SimulationError> {
+        let mut rebuilds = 0;
+        if !self.neighbours.is_valid_for(&self.particles.position) {
+            self.rebuild_neighbours()?;
+            rebuilds += 1;
+        }
+        let p = &mut self.particles;
+        let ops = Operators::new(&p.position, &p.kind, &self.neighbours, &self.constants);
+        ops.shifting_direction(&mut self.scratch.shift);
+        if shift.velocity_correction {
+            let corrected = self.parameters.pressure.corrected_gradient;
+            ops.velocity_gradient(&p.velocity, corrected, &mut self.scratch.velocity_gradient);
+        }
+        // The maximum is independent of the reduction order, so this stays deterministic.
+        let kinds = &p.kind;
+        let u_max = p
+            .velocity
+            .par_iter()
+            .enumerate()
+            .filter(|(i, _)| kinds[*i] == ParticleKind::Fluid)
+            .map(|(_, u)| u.length())
+            .reduce(|| 0.0, f64::max);
+        let scale = shift.coefficient * u_max * self.parameters.dt;
+        let cap = shift.max_ratio * self.constants.spacing;
+        let (direction, gradient, surface) =
+            (&self.scratch.shift, &self.scratch.velocity_gradient, &self.scratch.dirichlet);
+        let domain = self.domain;
+        let correct = shift.velocity_correction;
+        p.position.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (x, u))| {
+            if kinds[i] != ParticleKind::Fluid || surface[i] {
+                return;
+            }
+            let dr = (scale * direction[i]).clamp_length_max(cap);
+            *x = domain.wrap(*x + dr);
+            if correct {
+                *u += gradient[i] * dr;
+            }
+        });
+        Ok(rebuilds)
     }
 
     /// Blow-up checks after a step: non-finite state, runaway velocity, collapsed pairs. Returns the

@@ -126,7 +126,10 @@ impl Tag<'_> {
 enum Item<'a> {
     Start(Tag<'a>),
     /// A closing tag `</name>`, with the offset after its `>`.
-    End { name: &'a str, end: usize },
+    End {
+        name: &'a str,
+        end: usize,
+    },
 }
 
 /// Finds the next start or end tag at or after `from`, skipping the XML declaration, processing

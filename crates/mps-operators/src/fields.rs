@@ -1,7 +1,7 @@
 //! Per-particle operator evaluations (Eqs. 4-6).
 
 use crate::boundary::{WallModel, boundary_velocity};
-use glam::DVec2;
+use glam::{DMat2, DVec2};
 use mps_core::{ParticleKind, ReferenceConstants, weight};
 use mps_neighbours::NeighbourList;
 use rayon::prelude::*;
@@ -101,11 +101,18 @@ impl<'a> Operators<'a> {
     /// Pressure gradient on fluid particles (zero elsewhere), Eq. 5 with the pair form `form`; dummies do not
     /// take part (they carry no pressure). `minimum` is [`Operators::minimum_pressure`] of `pressure`
     /// (ignored unless `form` is [`GradientForm::MinimumPressure`]).
+    ///
+    /// `corrected`: multiply by the corrective matrix `C_i = [(d/n0) sum_j w r_ij (x) r_ij / |r_ij|^2]^-1`
+    /// over the same neighbours (Khayyer & Gotoh 2011; PolyMPS `correctionMatrix`), which makes the
+    /// gradient of a linear field exact on any particle arrangement, not only on the lattice. Where the
+    /// moment matrix is near singular (fewer than four neighbours, or a determinant below 1e-3 of the
+    /// lattice value) the plain gradient is used.
     pub fn pressure_gradient(
         &self,
         pressure: &[f64],
         minimum: &[f64],
         form: GradientForm,
+        corrected: bool,
         out: &mut [DVec2],
     ) {
         let re = self.constants.gradient_radius;
@@ -116,14 +123,70 @@ impl<'a> Operators<'a> {
                 return;
             }
             let mut sum = DVec2::ZERO;
+            let mut moment = DMat2::ZERO;
+            let mut count = 0;
             for nb in self.neighbours.neighbours(i, self.positions, re) {
                 if !self.kinds[nb.j].has_pressure() {
                     continue;
                 }
                 let pair = pair_pressure(form, pressure[i], pressure[nb.j], minimum[i]);
-                sum += pair * nb.displacement * weight(nb.distance, re) / (nb.distance * nb.distance);
+                let w = weight(nb.distance, re) / (nb.distance * nb.distance);
+                sum += pair * nb.displacement * w;
+                if corrected {
+                    let r = nb.displacement;
+                    moment += DMat2::from_cols(r * r.x * w, r * r.y * w);
+                    count += 1;
+                }
             }
-            *g = c * sum;
+            *g = if corrected { corrective(c * moment, count) * (c * sum) } else { c * sum };
+        });
+    }
+
+    /// Velocity gradient tensor on fluid particles (zero elsewhere): column `b` is `d u / d x_b`, Eq. 5 per
+    /// component over all neighbours (boundary particles present their prescribed velocity), with the
+    /// corrective matrix when `corrected` (see [`Operators::pressure_gradient`]). `grad * dr` is then the
+    /// first-order change of the velocity over a displacement `dr`.
+    pub fn velocity_gradient(&self, velocity: &[DVec2], corrected: bool, out: &mut [DMat2]) {
+        let re = self.constants.gradient_radius;
+        let c = self.constants.gradient_coefficient();
+        out.par_iter_mut().enumerate().for_each(|(i, g)| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                *g = DMat2::ZERO;
+                return;
+            }
+            let mut sum = DMat2::ZERO;
+            let mut moment = DMat2::ZERO;
+            let mut count = 0;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                let w = weight(nb.distance, re) / (nb.distance * nb.distance);
+                let (r, du) = (nb.displacement, velocity[nb.j] - velocity[i]);
+                sum += DMat2::from_cols(du * r.x * w, du * r.y * w);
+                if corrected {
+                    moment += DMat2::from_cols(r * r.x * w, r * r.y * w);
+                    count += 1;
+                }
+            }
+            *g = if corrected { (c * sum) * corrective(c * moment, count) } else { c * sum };
+        });
+    }
+
+    /// Particle-shifting direction (Xu, Stansby & Laurence 2009): `l0^2 sum_j (r_i - r_j) / |r_ij|^3` over
+    /// all neighbours within the number-density radius, on fluid particles (zero elsewhere). It vanishes on
+    /// the lattice and points away from crowded neighbours; boundary particles take part, so fluid is
+    /// pushed away from walls it crowds. The displacement is `beta U_max dt` times this.
+    pub fn shifting_direction(&self, out: &mut [DVec2]) {
+        let re = self.constants.number_density_radius;
+        let l0 = self.constants.spacing;
+        out.par_iter_mut().enumerate().for_each(|(i, s)| {
+            if self.kinds[i] != ParticleKind::Fluid {
+                *s = DVec2::ZERO;
+                return;
+            }
+            let mut sum = DVec2::ZERO;
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                sum -= nb.displacement / (nb.distance * nb.distance * nb.distance);
+            }
+            *s = l0 * l0 * sum;
         });
     }
 
@@ -149,10 +212,10 @@ impl<'a> Operators<'a> {
     }
 
     /// Vorticity `dv/dx - du/dy` (1/s) on fluid particles (zero elsewhere): the curl of the Eq. 5 gradient
-    /// applied to each velocity component, over all neighbours (boundary particles present their prescribed
-    /// velocity, so a no-slip wall shows its boundary-layer vorticity). For output only; the time step does not
-    /// use it.
-    pub fn vorticity(&self, velocity: &[DVec2], out: &mut [f64]) {
+    /// applied to each velocity component, over all neighbours. Boundary particles present the velocity of
+    /// their wall model, as in the viscous term: a no-slip wall shows its boundary-layer vorticity, a free-slip
+    /// wall none. For output only; the time step does not use it.
+    pub fn vorticity(&self, velocity: &[DVec2], boundary: &Boundary<'_>, out: &mut [f64]) {
         let re = self.constants.gradient_radius;
         let c = self.constants.gradient_coefficient();
         out.par_iter_mut().enumerate().for_each(|(i, w)| {
@@ -162,7 +225,12 @@ impl<'a> Operators<'a> {
             }
             let mut sum = 0.0;
             for nb in self.neighbours.neighbours(i, self.positions, re) {
-                let du = velocity[nb.j] - velocity[i];
+                let uj = if self.kinds[nb.j] == ParticleKind::Fluid {
+                    velocity[nb.j]
+                } else {
+                    boundary.velocity_seen_by(nb.j, velocity[i], velocity[nb.j], nb.displacement)
+                };
+                let du = uj - velocity[i];
                 sum += (du.y * nb.displacement.x - du.x * nb.displacement.y) * weight(nb.distance, re)
                     / (nb.distance * nb.distance);
             }
@@ -237,6 +305,13 @@ impl Boundary<'_> {
         let model = self.models.get(self.body[j] as usize).copied().unwrap_or_default();
         boundary_velocity(model, fluid_velocity, wall_velocity, displacement, self.normal[j], self.depth[j])
     }
+}
+
+/// The inverse of the gradient moment matrix, or the identity where it is near singular (too few
+/// neighbours, or a determinant below 1e-3: on the lattice the matrix is the identity).
+#[inline]
+fn corrective(moment: DMat2, count: usize) -> DMat2 {
+    if count < 4 || moment.determinant() < 1e-3 { DMat2::IDENTITY } else { moment.inverse() }
 }
 
 /// The scalar pair factor of the pressure gradient for the given form.

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::boundary::{WallModel, boundary_velocity};
+use glam::DMat2;
 use mps_core::{Domain, KernelRadii};
 
 struct Lattice {
@@ -87,6 +88,55 @@ fn gradient_of_a_linear_field_is_exact() {
 }
 
 #[test]
+fn corrected_gradients_are_exact_for_linear_fields_on_a_disordered_arrangement() {
+    // Perturb the lattice by up to 0.2 l0 (a deterministic pattern): the plain Eq. 5 gradient of a linear
+    // field is then off by tens of per cent, the corrected one exact to round-off, for the pressure form and
+    // the velocity-gradient tensor alike.
+    let l0 = 0.1;
+    let mut l = lattice(24, 24, l0, [false, false]);
+    for (k, p) in l.positions.iter_mut().enumerate() {
+        let s = (k as f64 * 0.618_034).fract() * std::f64::consts::TAU;
+        *p += 0.2 * l0 * DVec2::new(s.cos(), (1.7 * s).sin());
+    }
+    l.list.build(&l.positions).unwrap();
+    let a = DVec2::new(2.5, -1.25);
+    let p: Vec<f64> = l.positions.iter().map(|x| a.dot(*x) + 7.0).collect();
+    let min = vec![0.0; p.len()];
+    let mut g = vec![DVec2::ZERO; p.len()];
+    let inner = l.interior(2.3 * l0);
+    l.ops().pressure_gradient(&p, &min, GradientForm::Difference, false, &mut g);
+    let plain = inner.iter().map(|&i| (g[i] - a).length()).fold(0.0, f64::max);
+    assert!(plain > 0.05 * a.length(), "plain gradient unexpectedly exact: {plain}");
+    l.ops().pressure_gradient(&p, &min, GradientForm::Difference, true, &mut g);
+    for &i in &inner {
+        assert!((g[i] - a).length() < 1e-9, "particle {i}: {:?}", g[i]);
+    }
+    let m = DMat2::from_cols(DVec2::new(0.5, -2.0), DVec2::new(3.0, 0.25));
+    let u: Vec<DVec2> = l.positions.iter().map(|x| m * *x).collect();
+    let mut grad = vec![DMat2::ZERO; u.len()];
+    l.ops().velocity_gradient(&u, true, &mut grad);
+    for &i in &inner {
+        assert!(grad[i].abs_diff_eq(m, 1e-9), "particle {i}: {:?}", grad[i]);
+    }
+}
+
+#[test]
+fn shifting_vanishes_on_the_lattice_and_pushes_away_from_a_crowded_neighbour() {
+    let l0 = 0.1;
+    let mut l = lattice(12, 12, l0, [true, true]);
+    let mut s = vec![DVec2::ZERO; l.positions.len()];
+    l.ops().shifting_direction(&mut s);
+    assert!(s.iter().all(|v| v.length() < 1e-9));
+    // Move particle k towards its right neighbour: it must be pushed back left, the neighbour right.
+    let k = 5 * 12 + 5;
+    l.positions[k].x += 0.3 * l0;
+    l.list.build(&l.positions).unwrap();
+    l.ops().shifting_direction(&mut s);
+    assert!(s[k].x < 0.0 && s[k].y.abs() < 1e-9, "{:?}", s[k]);
+    assert!(s[k + 1].x > 0.0, "{:?}", s[k + 1]);
+}
+
+#[test]
 fn vorticity_of_linear_flows_is_exact() {
     // Same lattice identity as the gradient: a linear velocity field has its curl reproduced exactly.
     // Solid-body rotation u = omega (-y, x) has vorticity 2 omega; pure shear u = (s y, 0) has -s.
@@ -96,7 +146,10 @@ fn vorticity_of_linear_flows_is_exact() {
         (l.positions.iter().map(|p| DVec2::new(4.0 * p.y, 0.0)).collect(), -4.0),
     ] {
         let mut w = vec![0.0; velocity.len()];
-        l.ops().vorticity(&velocity, &mut w);
+        let n = velocity.len();
+        let (body, normal, depth) = (vec![0; n], vec![DVec2::ZERO; n], vec![0.0; n]);
+        let boundary = Boundary { body: &body, normal: &normal, depth: &depth, models: &[] };
+        l.ops().vorticity(&velocity, &boundary, &mut w);
         for i in l.interior(2.2 * 0.1) {
             assert!((w[i] - expected).abs() < 1e-10, "particle {i}: {} against {expected}", w[i]);
         }
@@ -130,11 +183,11 @@ fn minimum_pressure_gradient_of_a_linear_pressure_points_up_the_slope() {
     let mut min = vec![0.0; p.len()];
     l.ops().minimum_pressure(&p, &mut min);
     let mut g = vec![DVec2::ZERO; p.len()];
-    l.ops().pressure_gradient(&p, &min, GradientForm::Difference, &mut g);
+    l.ops().pressure_gradient(&p, &min, GradientForm::Difference, false, &mut g);
     for i in l.interior(2.2 * 0.1) {
         assert!((g[i] - slope).length() < 1e-6 * slope.length());
     }
-    l.ops().pressure_gradient(&p, &min, GradientForm::MinimumPressure, &mut g);
+    l.ops().pressure_gradient(&p, &min, GradientForm::MinimumPressure, false, &mut g);
     // The minimum form adds a repulsive, isotropic part that cancels on the full lattice, so in the
     // interior it equals the plain difference form.
     for i in l.interior(2.2 * 0.1) {
