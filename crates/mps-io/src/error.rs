@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use thiserror::Error;
 
-/// Everything that can go wrong while writing a frame or a collection.
+/// Everything that can go wrong while writing or reading a frame, a collection or a recording.
 #[derive(Debug, Error)]
 pub enum IoError {
     /// A file or directory could not be created, written, flushed or renamed into place. `action` says

@@ -1,24 +1,28 @@
-//! Particle frame output for ParaView.
+//! Run outputs that other tools open: particle frames for ParaView and MCAP recordings for Foxglove.
 //!
 //! What it is for: writing the state of the particles at chosen time steps so that a run can be looked at
-//! in ParaView (or any VTK reader): one binary VTK XML PolyData file per frame ([`write_vtp`]) and a
-//! ParaView collection that strings the frames into a time series ([`PvdSeries`]).
+//! in ParaView (or any VTK reader): one binary VTK XML PolyData file per frame ([`write_vtp`],
+//! [`write_vtp_with`] for extra point data such as the vorticity) and a ParaView collection that strings
+//! the frames into a time series ([`PvdSeries`]); reading those frames back ([`read_vtp`], [`read_pvd`]) for
+//! pictures and tests; and the MCAP [`Recording`] (JSON point clouds and JSON time series with JSON schemas,
+//! in zstd chunks that survive a killed process up to the last flush).
 //!
-//! What it is not for: it runs no simulation, decides nothing about when to write, and reads nothing back
-//! (scenes are read by the driver; there is no `.vtp` reader).
+//! What it is not for: it runs no simulation and decides nothing about when to write (the driver does);
+//! it reads only the frame format it writes (inline binary or ascii, no compression).
 //!
 //! File formats:
 //! - `.vtp`: VTK XML PolyData, file format version 1.0, `byte_order="LittleEndian"`,
 //!   `header_type="UInt64"`, every `DataArray` inline `format="binary"` (base64 of an 8-byte byte count
 //!   followed by the raw little-endian values; no compression). One vertex cell per particle; points
-//!   `(x, y, 0)`; point data `velocity`, `pressure`, `number_density`, `kind`, `body_id`, `id`; field data
-//!   `TimeValue`. Particles are written in `id` order, so point `k` is the same particle in every frame even
-//!   though the solver reorders its storage.
+//!   `(x, y, 0)`; point data `velocity`, `pressure`, `number_density`, `kind`, `body_id`, `id` and any extra
+//!   Float64 fields; field data `TimeValue`. Particles are written in `id` order, so point `k` is the same
+//!   particle in every frame even though the solver reorders its storage.
 //! - `.pvd`: ParaView collection (`VTKFile type="Collection"`), one `DataSet` per frame with its
 //!   `timestep` (the simulation time) and the frame's path relative to the `.pvd` file.
+//! - `.mcap`: MCAP with zstd chunks; `foxglove.PointCloud` (trimmed JSON schema) and flat JSON objects.
 //!
-//! Every file is written to `FILE.tmp` and renamed into place, so no reader (and no crash) ever sees a
-//! half-written file, and the collection is valid after every frame.
+//! Every `.vtp`/`.pvd` file is written to `FILE.tmp` and renamed into place, so no reader (and no crash)
+//! ever sees a half-written file, and the collection is valid after every frame.
 
 mod atomic;
 mod base64;
