@@ -336,7 +336,7 @@ impl Observer {
 
     /// The last observed row of the time series, in the order of the columns of [`Observer::csv`], at full
     /// precision (for the MCAP recording).
-    pub fn last_row(&self) -> Option<[f64; 12]> {
+    pub fn last_row(&self) -> Option<[f64; 14]> {
         match self {
             Observer::Cylinder(c) => Some(c.last_row()),
             _ => None,
@@ -538,12 +538,19 @@ pub struct CylinderObserver {
     base_pressure: Vec<f64>,
     front_pressure: Vec<f64>,
     reference_pressure: Vec<f64>,
+    /// Streamwise force the flow conditioner puts into the fluid each step (N/m): in a statistically steady
+    /// periodic tunnel with slip side walls it balances the drag, an independent check of the body force.
+    #[serde(default)]
+    conditioner_force: Vec<f64>,
+    /// Force of the collision safety net on the body (N/m): the reaction of the impulses it gives the fluid.
+    #[serde(default)]
+    force_collision: Vec<DVec2>,
 }
 
 impl CylinderObserver {
     /// Header of `forces.csv`.
-    pub const HEADER: &'static str =
-        "time,fx,fy,cd,cl,cd_pressure,cd_viscous,cl_pressure,cl_viscous,p_base,p_front,p_reference";
+    pub const HEADER: &'static str = "time,fx,fy,cd,cl,cd_pressure,cd_viscous,cl_pressure,cl_viscous,p_base,\
+                                      p_front,p_reference,cd_collision,cl_collision";
 
     /// The observer of a cylinder scene.
     pub fn new(scene: &Scene, c: &CylinderSetup, built: &Built) -> Self {
@@ -571,7 +578,14 @@ impl CylinderObserver {
             base_pressure: Vec::new(),
             front_pressure: Vec::new(),
             reference_pressure: Vec::new(),
+            conditioner_force: Vec::new(),
+            force_collision: Vec::new(),
         }
+    }
+
+    /// Body id of the cylinder.
+    pub fn body(&self) -> u32 {
+        self.body
     }
 
     fn dynamic_pressure(&self) -> f64 {
@@ -586,14 +600,20 @@ impl CylinderObserver {
         self.base_pressure.push(probe_pressure(sim, self.base_point));
         self.front_pressure.push(probe_pressure(sim, self.front_point));
         self.reference_pressure.push(probe_pressure(sim, self.reference_point));
+        // A history restored from an older checkpoint lacks these series: pad them to the same length.
+        self.conditioner_force.resize(self.time.len() - 1, 0.0);
+        self.force_collision.resize(self.time.len() - 1, DVec2::ZERO);
+        self.conditioner_force.push(conditioner_force(sim));
+        let k = sim.tracked_bodies.iter().position(|&b| b == self.body);
+        self.force_collision.push(k.map_or(DVec2::ZERO, |k| sim.collision_forces()[k]));
     }
 
     /// The last observed row, in the order of [`CylinderObserver::HEADER`].
-    fn last_row(&self) -> [f64; 12] {
+    fn last_row(&self) -> [f64; 14] {
         let k = self.time.len() - 1;
         let scale = 1.0 / (self.dynamic_pressure() * self.diameter);
-        let (p, v) = (self.force_pressure[k], self.force_viscous[k]);
-        let total = p + v;
+        let (p, v, c) = (self.force_pressure[k], self.force_viscous[k], self.collision(k));
+        let total = p + v + c;
         [
             self.time[k],
             total.x,
@@ -607,15 +627,22 @@ impl CylinderObserver {
             self.base_pressure[k],
             self.front_pressure[k],
             self.reference_pressure[k],
+            c.x * scale,
+            c.y * scale,
         ]
+    }
+
+    /// Collision force at history index `k` (zero for histories from before it was recorded).
+    fn collision(&self, k: usize) -> DVec2 {
+        self.force_collision.get(k).copied().unwrap_or(DVec2::ZERO)
     }
 
     fn write_row(&self, w: &mut impl Write) -> std::io::Result<()> {
         let r = self.last_row();
         writeln!(
             w,
-            "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
+            "{:.6},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11], r[12], r[13]
         )
     }
 
@@ -645,6 +672,20 @@ impl CylinderObserver {
 
     fn metrics(&self, sim: &Simulation, m: &mut Map<String, Value>) {
         m.insert("fluid_inside_body".into(), json!(self.fluid_inside_body(sim)));
+        // The momentum the conditioner feeds in over the analysis window, as a drag coefficient. It balances
+        // the body's drag only if nothing else exchanges momentum: the minimum-pressure gradient is not
+        // momentum conserving and wall collisions are not in the body force, so the two can differ.
+        let window: Vec<f64> = self
+            .time
+            .iter()
+            .zip(&self.conditioner_force)
+            .filter(|(t, _)| **t >= self.analysis_start)
+            .map(|(_, f)| *f)
+            .collect();
+        if !window.is_empty() {
+            let mean = window.iter().sum::<f64>() / window.len() as f64;
+            m.insert("cd_conditioner".into(), json!(mean / (self.dynamic_pressure() * self.diameter)));
+        }
         m.insert("closest_approach_to_body".into(), json!(self.closest_approach(sim)));
         self.analysis(m);
     }
@@ -654,17 +695,20 @@ impl CylinderObserver {
         let scale = self.dynamic_pressure() * self.diameter;
         let mut lines = text.lines();
         let header = lines.next().ok_or("forces.csv is empty")?;
-        if header.trim() != Self::HEADER {
-            return Err(format!("unexpected forces.csv header: {header}"));
-        }
+        // Files from before the collision columns (12 columns) read with a zero collision part.
+        let columns = match header.trim() {
+            h if h == Self::HEADER => 14,
+            h if Self::HEADER.starts_with(h) && h.split(',').count() == 12 => 12,
+            _ => return Err(format!("unexpected forces.csv header: {header}")),
+        };
         for (n, line) in lines.enumerate() {
             let v: Vec<f64> = line
                 .split(',')
                 .map(|x| x.trim().parse::<f64>())
                 .collect::<Result<_, _>>()
                 .map_err(|e| format!("forces.csv line {}: {e}", n + 2))?;
-            if v.len() != 12 {
-                return Err(format!("forces.csv line {}: {} columns, expected 12", n + 2, v.len()));
+            if v.len() != columns {
+                return Err(format!("forces.csv line {}: {} columns, expected {columns}", n + 2, v.len()));
             }
             self.time.push(v[0]);
             self.force_pressure.push(DVec2::new(v[5], v[7]) * scale);
@@ -672,6 +716,11 @@ impl CylinderObserver {
             self.base_pressure.push(v[9]);
             self.front_pressure.push(v[10]);
             self.reference_pressure.push(v[11]);
+            self.force_collision.push(if columns == 14 {
+                DVec2::new(v[12], v[13]) * scale
+            } else {
+                DVec2::ZERO
+            });
         }
         Ok(self.time.len())
     }
@@ -697,10 +746,9 @@ impl CylinderObserver {
             return;
         }
         let t: Vec<f64> = keep.iter().map(|&k| self.time[k]).collect();
-        let cd: Vec<f64> =
-            keep.iter().map(|&k| (self.force_pressure[k] + self.force_viscous[k]).x * scale).collect();
-        let cl: Vec<f64> =
-            keep.iter().map(|&k| (self.force_pressure[k] + self.force_viscous[k]).y * scale).collect();
+        let total = |k: usize| self.force_pressure[k] + self.force_viscous[k] + self.collision(k);
+        let cd: Vec<f64> = keep.iter().map(|&k| total(k).x * scale).collect();
+        let cl: Vec<f64> = keep.iter().map(|&k| total(k).y * scale).collect();
         let mean = |v: &mut dyn Iterator<Item = f64>| {
             let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
             s / n.max(1) as f64
@@ -713,6 +761,7 @@ impl CylinderObserver {
             "cd_viscous".into(),
             json!(mean(&mut keep.iter().map(|&k| self.force_viscous[k].x * scale))),
         );
+        m.insert("cd_collision".into(), json!(mean(&mut keep.iter().map(|&k| self.collision(k).x * scale))));
         let base: Vec<f64> = keep.iter().map(|&k| self.base_pressure[k]).collect();
         let base_mean = mean(&mut base.iter().copied());
         let base_std = (mean(&mut base.iter().map(|p| (p - base_mean).powi(2)))).sqrt();
@@ -815,4 +864,21 @@ fn body_force(sim: &Simulation, body: u32, perimeter: f64) -> mps_operators::Bod
             sim.parameters.viscosity,
         ),
     }
+}
+
+/// Streamwise force per unit span the flow conditioner applies to the fluid at the current state (N/m):
+/// `sum_i m_i a_x,i` over the fluid, with `m = rho l0^2`; zero during the warm-up and without a conditioner.
+fn conditioner_force(sim: &Simulation) -> f64 {
+    let Some(rec) = &sim.recirculation else { return 0.0 };
+    if rec.is_warming_up(sim.time) {
+        return 0.0;
+    }
+    let p = &sim.particles;
+    let mass = sim.parameters.density * sim.constants.spacing * sim.constants.spacing;
+    mps_core::deterministic_sum(p.len(), |i| {
+        if p.kind[i] != ParticleKind::Fluid {
+            return 0.0;
+        }
+        mass * rec.conditioner.acceleration(p.position[i], p.velocity[i]).x
+    })
 }

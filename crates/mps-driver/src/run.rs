@@ -226,6 +226,9 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
     )
     .map_err(|e| SceneError::invalid("setup", "(initial state)", e.to_string()))?;
     simulation.forcing = built.forcing;
+    if let Observer::Cylinder(c) = &observer {
+        simulation.track_bodies(&[c.body()]);
+    }
     Ok(Prepared { simulation, observer, counts })
 }
 
@@ -272,12 +275,27 @@ pub fn resume(dir: &Path, end: Option<f64>, options: &RunOptions) -> anyhow::Res
 }
 
 /// Keeps the header and the rows that `keep` accepts (by 1-based row number and text) of a CSV file.
-fn truncate_csv(path: &Path, keep: impl Fn(usize, &str) -> bool) -> std::io::Result<()> {
+/// If the file was written with fewer columns than `header` (an older version of the program, whose header
+/// is a prefix of this one), the header is replaced and the kept rows are padded with zeros, so that the
+/// resumed run appends rows of the same width.
+fn truncate_csv(path: &Path, header: &str, keep: impl Fn(usize, &str) -> bool) -> std::io::Result<()> {
     let text = std::fs::read_to_string(path)?;
+    let old = text.lines().next().unwrap_or("").trim();
+    let missing = if old != header && header.starts_with(old) && !old.is_empty() {
+        header.split(',').count().saturating_sub(old.split(',').count())
+    } else {
+        0
+    };
     let mut kept = String::with_capacity(text.len());
     for (k, line) in text.lines().enumerate() {
-        if k == 0 || keep(k, line) {
+        if k == 0 {
+            kept.push_str(if missing > 0 { header } else { line });
+            kept.push('\n');
+        } else if keep(k, line) {
             kept.push_str(line);
+            for _ in 0..missing {
+                kept.push_str(",0");
+            }
             kept.push('\n');
         }
     }
@@ -343,11 +361,11 @@ fn run_loop(
             Some(step) => {
                 // Drop what was written after the checkpoint: the resumed run writes it again.
                 if file == "series.csv" {
-                    truncate_csv(&path, |_, line| {
+                    truncate_csv(&path, header, |_, line| {
                         line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)
                     })?;
                 } else {
-                    truncate_csv(&path, |k, _| k as u64 <= step)?;
+                    truncate_csv(&path, header, |k, _| k as u64 <= step)?;
                 }
                 let f = std::fs::OpenOptions::new().append(true).open(&path)?;
                 Ok(BufWriter::new(f))
@@ -600,4 +618,22 @@ fn peak_memory_mb() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::truncate_csv;
+
+    #[test]
+    fn resuming_an_older_csv_pads_its_rows_to_the_new_header() {
+        let dir = std::env::temp_dir().join(format!("mps-run-truncate-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("forces.csv");
+        std::fs::write(&path, "time,cd\n0.1,1.5\n0.2,1.6\n0.3,1.7\n").unwrap();
+        truncate_csv(&path, "time,cd,cd_collision", |k, _| k <= 2).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,cd,cd_collision\n0.1,1.5,0\n0.2,1.6,0\n");
+        // Same header: rows are kept as they are.
+        truncate_csv(&path, "time,cd,cd_collision", |k, _| k <= 1).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,cd,cd_collision\n0.1,1.5,0\n");
+    }
 }

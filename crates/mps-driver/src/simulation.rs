@@ -142,6 +142,9 @@ pub struct Simulation {
     pub step: u64,
     /// Accumulated phase timings.
     pub timings: PhaseTimes,
+    /// Bodies whose collision forces are recorded each step ([`Simulation::collision_forces`]).
+    pub tracked_bodies: Vec<u32>,
+    collision_forces: Vec<DVec2>,
     neighbours: NeighbourList,
     pressure: PressureSystem,
     scratch: Scratch,
@@ -187,6 +190,8 @@ impl Simulation {
             time: 0.0,
             step: 0,
             timings: PhaseTimes::default(),
+            tracked_bodies: Vec::new(),
+            collision_forces: Vec::new(),
             neighbours,
             pressure,
             scratch: Scratch::default(),
@@ -221,6 +226,12 @@ impl Simulation {
         self.rebuild_neighbours()
     }
 
+    /// Records the collision force on these bodies from now on (see [`Simulation::collision_forces`]).
+    pub fn track_bodies(&mut self, bodies: &[u32]) {
+        self.tracked_bodies = bodies.to_vec();
+        self.collision_forces = vec![DVec2::ZERO; bodies.len()];
+    }
+
     /// The neighbour list of the last step.
     pub fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
@@ -229,6 +240,12 @@ impl Simulation {
     /// Operators over the current state.
     pub fn operators(&self) -> Operators<'_> {
         Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants)
+    }
+
+    /// The force (N/m) the collision step of the last step exerted on each body of
+    /// [`Simulation::tracked_bodies`], in that order (zero when nothing collided).
+    pub fn collision_forces(&self) -> &[DVec2] {
+        &self.collision_forces
     }
 
     /// Largest fluid speed of the current state (m/s) and the particle that has it (deterministic: ties go
@@ -413,6 +430,20 @@ impl Simulation {
             );
             report.collisions =
                 collision.velocity_changes(&ops, &self.particles.velocity, &mut self.scratch.delta_velocity);
+            let mass = p.density * self.constants.spacing * self.constants.spacing;
+            for (k, &body) in self.tracked_bodies.iter().enumerate() {
+                self.collision_forces[k] = if report.collisions > 0 {
+                    mass / dt
+                        * collision.boundary_impulse(
+                            &ops,
+                            &self.particles.velocity,
+                            &self.particles.body,
+                            body,
+                        )
+                } else {
+                    DVec2::ZERO
+                };
+            }
             if report.collisions > 0 {
                 let du = &self.scratch.delta_velocity;
                 self.particles

@@ -71,6 +71,41 @@ impl CollisionModel {
     }
 }
 
+impl CollisionModel {
+    /// The velocity the collisions take from the fluid on boundary particles of body `body_id` (m/s, summed
+    /// over the fluid particles, before multiplying by their mass): `sum (1 + e) approach e_ij` over the
+    /// fluid-boundary pairs that [`CollisionModel::velocity_changes`] treats as colliding, with the same
+    /// state. `mass * this / dt` is the force the collisions exert on the body (N/m), the reaction of the
+    /// impulses the fluid receives; it belongs to the momentum-consistent body force. Deterministic.
+    pub fn boundary_impulse(
+        &self,
+        ops: &Operators<'_>,
+        velocity: &[DVec2],
+        body: &[u32],
+        body_id: u32,
+    ) -> DVec2 {
+        let boundary_limit = self.boundary_distance_ratio * ops.constants.spacing;
+        let e = self.restitution;
+        mps_core::deterministic_sum(ops.positions.len(), |i| {
+            if ops.kinds[i] != ParticleKind::Fluid {
+                return DVec2::ZERO;
+            }
+            let mut sum = DVec2::ZERO;
+            for nb in ops.neighbours.neighbours(i, ops.positions, boundary_limit) {
+                if ops.kinds[nb.j] == ParticleKind::Fluid || body[nb.j] != body_id {
+                    continue;
+                }
+                let unit = nb.displacement / nb.distance;
+                let approach = (velocity[i] - velocity[nb.j]).dot(unit);
+                if approach > 0.0 {
+                    sum += (1.0 + e) * approach * unit;
+                }
+            }
+            sum
+        })
+    }
+}
+
 /// Force per unit span on one body (N/m), split into the pressure and viscous parts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BodyForce {
