@@ -12,17 +12,18 @@
 //! case is reported and does not stop the others. Results are read from `summary.json` only, never from a
 //! run's standard output.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::sync::Mutex;
-use std::time::Instant;
 
+mod convergence;
 mod plot;
 mod render;
+mod runner;
+
+use runner::{RunCase, read_summary};
 
 #[derive(Parser)]
 #[command(name = "xtask", about = "Project automation for the MPS recirculation code")]
@@ -38,6 +39,9 @@ enum Task {
     /// PNG pictures of a run folder: particles coloured by speed, pressure and vorticity, streamlines
     /// near the body, and the drag and lift series raw and filtered.
     Render(render::RenderArgs),
+    /// The speed-accuracy study: resolution (the paper's Tables 1-2), time step, solver tolerance and
+    /// boundary construction, with the error against wall time.
+    Convergence(convergence::ConvergenceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
@@ -75,6 +79,9 @@ struct SweepArgs {
     /// Results folder (default results/sweep/GEOMETRY-dRES).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Use this mps-driver binary instead of building one (`cargo build --release -p mps-driver`).
+    #[arg(long)]
+    driver: Option<PathBuf>,
 }
 
 struct Case {
@@ -86,10 +93,11 @@ fn main() -> Result<()> {
     match Cli::parse().command {
         Task::Sweep(args) => sweep(args),
         Task::Render(args) => render::render(args),
+        Task::Convergence(args) => convergence::convergence(args),
     }
 }
 
-fn workspace_root() -> PathBuf {
+pub(crate) fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
 }
 
@@ -114,79 +122,43 @@ fn sweep(args: SweepArgs) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
 
     // One build of the driver, then every case is a process of its own (a crash cannot take the sweep down).
-    let status = Command::new(env!("CARGO"))
-        .args(["build", "--release", "-p", "mps-driver"])
-        .current_dir(&root)
-        .status()
-        .context("cannot run cargo build")?;
-    if !status.success() {
-        bail!("building mps-driver failed");
-    }
-    let driver = root.join("target/release/mps-driver");
-
+    let driver = match &args.driver {
+        Some(d) => d.clone(),
+        None => runner::build_driver(&root)?,
+    };
     let cases: Vec<Case> = reynolds
         .iter()
         .map(|&re| Case { reynolds: re, dir: out.join(format!("re{}", format_re(re))) })
         .collect();
-    let pending: Vec<&Case> =
-        cases.iter().filter(|c| args.force || status_of(&c.dir).as_deref() != Some("ok")).collect();
+    let runs: Vec<RunCase> = cases
+        .iter()
+        .map(|case| RunCase {
+            label: format!("Re {}", format_re(case.reynolds)),
+            dir: case.dir.clone(),
+            args: vec![
+                "--reynolds".into(),
+                case.reynolds.to_string(),
+                "--resolution".into(),
+                resolution.to_string(),
+                "--set".into(),
+                format!("setup.tunnel={geometry}"),
+                "--set".into(),
+                format!("time.end={end}"),
+                "--set".into(),
+                format!("name=cylinder-re{}", format_re(case.reynolds)),
+            ],
+        })
+        .collect();
     let jobs =
         args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    eprintln!(
-        "sweep: {} cases ({} to run, {} already done) at D/dp = {resolution}, {geometry} tunnel, {end} s each, {jobs} at a time",
-        cases.len(),
-        pending.len(),
-        cases.len() - pending.len()
-    );
-    let queue = Mutex::new(pending.into_iter());
-    let start = Instant::now();
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                loop {
-                    let Some(case) = queue.lock().expect("queue").next() else { break };
-                    eprintln!("[Re {}] started", format_re(case.reynolds));
-                    let t0 = Instant::now();
-                    let result = Command::new(&driver)
-                        .arg("run")
-                        .args(["--reynolds", &case.reynolds.to_string()])
-                        .args(["--resolution", &resolution.to_string()])
-                        .args(["--set", &format!("setup.tunnel={geometry}")])
-                        .args(["--set", &format!("time.end={end}")])
-                        .args(["--set", &format!("name=cylinder-re{}", format_re(case.reynolds))])
-                        .arg("--out")
-                        .arg(&case.dir)
-                        .arg("--quiet")
-                        .stdout(Stdio::null())
-                        .stderr(Stdio::null())
-                        .status();
-                    let status =
-                        status_of(&case.dir).unwrap_or_else(|| format!("no summary.json ({result:?})"));
-                    eprintln!(
-                        "[Re {}] {} after {:.0} s",
-                        format_re(case.reynolds),
-                        status,
-                        t0.elapsed().as_secs_f64()
-                    );
-                }
-            });
-        }
-    });
-    eprintln!("sweep: all cases finished in {:.0} s", start.elapsed().as_secs_f64());
+    eprintln!("sweep: D/dp = {resolution}, {geometry} tunnel, {end} s each");
+    let wall = runner::run_cases(&driver, &runs, jobs, args.force, "sweep");
+    std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
     collect(&cases, &out)
 }
 
 fn format_re(re: f64) -> String {
     if re.fract() == 0.0 { format!("{}", re as u64) } else { format!("{re}") }
-}
-
-fn read_summary(dir: &Path) -> Option<Value> {
-    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
-    serde_json::from_str(&text).ok()
-}
-
-fn status_of(dir: &Path) -> Option<String> {
-    read_summary(dir).and_then(|s| s["status"].as_str().map(str::to_string))
 }
 
 /// Gathers every case's `summary.json` into `sweep.csv` and `sweep.md`; missing or failed cases are listed
@@ -214,7 +186,8 @@ fn collect(cases: &[Case], out: &Path) -> Result<()> {
         if status != "ok" {
             problems.push(format!("Re {}: {status}", format_re(case.reynolds)));
         }
-        let nu = 3.0 / case.reynolds;
+        // The viscosity the run used (older summaries lack it: then the default U D = 3 m^2/s).
+        let nu = m["viscosity"].as_f64().unwrap_or(3.0 / case.reynolds);
         let fields = [
             format_re(case.reynolds),
             format!("{nu:.3e}"),
@@ -243,6 +216,45 @@ fn collect(cases: &[Case], out: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The quick path end to end on one Reynolds number, shortened to 2 s (too short for a Strouhal number,
+    /// which the table then leaves empty): the driver runs, sweep.csv and the plots are written, and a
+    /// second call does not rerun the finished case.
+    #[test]
+    fn quick_sweep_runs_a_case_and_collects_it() {
+        // `cargo test --workspace` builds the driver binary next to this test's directory.
+        let exe = std::env::current_exe().unwrap();
+        let driver = exe.parent().and_then(Path::parent).unwrap().join("mps-driver");
+        assert!(driver.exists(), "{} missing: run the tests with cargo test --workspace", driver.display());
+        let out = std::env::temp_dir().join(format!("xtask-quick-sweep-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let args = || SweepArgs {
+            quick: true,
+            geometry: Geometry::Paper,
+            resolution: None,
+            reynolds: vec![100.0],
+            end: Some(2.0),
+            jobs: Some(1),
+            force: false,
+            out: Some(out.clone()),
+            driver: Some(driver.clone()),
+        };
+        sweep(args()).unwrap();
+        let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        let row = csv.lines().nth(1).expect("one case");
+        assert!(row.starts_with("100,3.000e-2,,"), "{row}");
+        assert!(row.ends_with(",ok"), "{row}");
+        assert!(out.join("st_vs_re.png").exists());
+        let summary = out.join("re100/summary.json");
+        let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
+        sweep(args()).unwrap();
+        assert_eq!(
+            std::fs::metadata(&summary).unwrap().modified().unwrap(),
+            before,
+            "a finished case was rerun"
+        );
+        let _ = std::fs::remove_dir_all(&out);
+    }
 
     /// collect() reads only summary.json files: a finished case, a failed case and a missing case give the
     /// table rows, the failure and the absence by name, and the plot files.
@@ -275,8 +287,8 @@ mod tests {
         assert!(lines[2].ends_with("error: blow-up at step 7"), "{}", lines[2]);
         assert!(std::fs::read_to_string(out.join("sweep.md")).unwrap().contains("| 1000 |"));
         assert!(out.join("st_vs_re.svg").exists() && out.join("st_vs_re.png").exists());
-        assert_eq!(status_of(&cases[0].dir).as_deref(), Some("ok"));
-        assert_eq!(status_of(&cases[2].dir), None);
+        assert_eq!(runner::status_of(&cases[0].dir).as_deref(), Some("ok"));
+        assert_eq!(runner::status_of(&cases[2].dir), None);
         let _ = std::fs::remove_dir_all(&out);
     }
 }

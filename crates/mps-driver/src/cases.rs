@@ -672,6 +672,9 @@ impl CylinderObserver {
 
     fn metrics(&self, sim: &Simulation, m: &mut Map<String, Value>) {
         m.insert("fluid_inside_body".into(), json!(self.fluid_inside_body(sim)));
+        m.insert("viscosity".into(), json!(self.viscosity));
+        m.insert("diameter".into(), json!(self.diameter));
+        m.insert("velocity".into(), json!(self.velocity));
         // The momentum the conditioner feeds in over the analysis window, as a drag coefficient. It balances
         // the body's drag only if nothing else exchanges momentum: the minimum-pressure gradient is not
         // momentum conserving and wall collisions are not in the body force, so the two can differ.

@@ -1,0 +1,186 @@
+//! Runs many driver cases concurrently, each as its own `mps-driver run` process with its own output
+//! folder, with a progress display per case. Shared by `sweep` and `convergence`.
+//!
+//! Resumable: a case whose `summary.json` says `"status": "ok"` is skipped unless `force`. A failed case is
+//! reported and does not stop the others. Progress comes from the driver's `--progress json` lines on its
+//! standard error; results are read from `summary.json` only.
+
+use anyhow::{Context, Result, bail};
+use serde_json::Value;
+use std::io::{BufRead, BufReader, IsTerminal};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// One driver run.
+#[derive(Clone, Debug)]
+pub struct RunCase {
+    /// Short name for the progress display, e.g. `Re 100`.
+    pub label: String,
+    /// Output folder.
+    pub dir: PathBuf,
+    /// Arguments after `mps-driver run` (scene, `--set`, `--reynolds`, ...), without `--out`.
+    pub args: Vec<String>,
+}
+
+/// Builds the driver once (release profile) and returns its path.
+pub fn build_driver(root: &Path) -> Result<PathBuf> {
+    let status = Command::new(env!("CARGO"))
+        .args(["build", "--release", "-p", "mps-driver"])
+        .current_dir(root)
+        .status()
+        .context("cannot run cargo build")?;
+    if !status.success() {
+        bail!("building mps-driver failed");
+    }
+    Ok(root.join("target/release/mps-driver"))
+}
+
+/// The parsed `summary.json` of a run folder, if there is one.
+pub fn read_summary(dir: &Path) -> Option<Value> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The `status` of a run folder's `summary.json`.
+pub fn status_of(dir: &Path) -> Option<String> {
+    read_summary(dir).and_then(|s| s["status"].as_str().map(str::to_string))
+}
+
+/// Latest progress of a running case.
+#[derive(Clone, Default)]
+struct Shown {
+    step: u64,
+    steps_total: u64,
+    time: f64,
+    eta: f64,
+}
+
+/// Runs the pending cases (all of them with `force`), `jobs` at a time. `tag` prefixes the messages.
+/// Returns the wall seconds of the whole batch.
+pub fn run_cases(driver: &Path, cases: &[RunCase], jobs: usize, force: bool, tag: &str) -> f64 {
+    let pending: Vec<&RunCase> =
+        cases.iter().filter(|c| force || status_of(&c.dir).as_deref() != Some("ok")).collect();
+    eprintln!(
+        "{tag}: {} cases ({} to run, {} already done), {jobs} at a time",
+        cases.len(),
+        pending.len(),
+        cases.len() - pending.len()
+    );
+    let bars = std::io::stderr().is_terminal().then(indicatif::MultiProgress::new);
+    let shown: Mutex<Vec<(String, Shown)>> = Mutex::new(Vec::new());
+    let queue = Mutex::new(pending.into_iter());
+    let start = Instant::now();
+    let done = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        if bars.is_none() {
+            // Not a terminal (CI, a log file): a summary line of the running cases every 30 s.
+            scope.spawn(|| {
+                let mut last = Instant::now();
+                while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                    std::thread::sleep(Duration::from_millis(200));
+                    if last.elapsed() < Duration::from_secs(30) {
+                        continue;
+                    }
+                    last = Instant::now();
+                    let list = shown.lock().expect("progress lock");
+                    let parts: Vec<String> = list
+                        .iter()
+                        .map(|(label, s)| {
+                            let pct = 100.0 * s.step as f64 / s.steps_total.max(1) as f64;
+                            format!("{label} {pct:.0} % (t = {:.2} s, ETA {:.0} s)", s.time, s.eta)
+                        })
+                        .collect();
+                    if !parts.is_empty() {
+                        eprintln!("{tag}: {}", parts.join("; "));
+                    }
+                }
+            });
+        }
+        let workers: Vec<_> = (0..jobs.max(1))
+            .map(|_| {
+                scope.spawn(|| {
+                    loop {
+                        let Some(case) = queue.lock().expect("queue").next() else { break };
+                        run_one(driver, case, bars.as_ref(), &shown, tag);
+                    }
+                })
+            })
+            .collect();
+        for w in workers {
+            let _ = w.join();
+        }
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    let wall = start.elapsed().as_secs_f64();
+    eprintln!("{tag}: all cases finished in {wall:.0} s");
+    wall
+}
+
+fn run_one(
+    driver: &Path,
+    case: &RunCase,
+    bars: Option<&indicatif::MultiProgress>,
+    shown: &Mutex<Vec<(String, Shown)>>,
+    tag: &str,
+) {
+    let bar = bars.map(|m| {
+        let bar = m.add(indicatif::ProgressBar::new(1));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{prefix:>14} [{bar:30}] {pos}/{len} steps {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(case.label.clone());
+        bar
+    });
+    if bar.is_none() {
+        eprintln!("{tag}: [{}] started", case.label);
+    }
+    shown.lock().expect("progress lock").push((case.label.clone(), Shown::default()));
+    let t0 = Instant::now();
+    let child = Command::new(driver)
+        .arg("run")
+        .args(&case.args)
+        .arg("--out")
+        .arg(&case.dir)
+        .args(["--progress", "json"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn();
+    let result = match child {
+        Ok(mut child) => {
+            if let Some(stderr) = child.stderr.take() {
+                for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                    let Ok(p) = serde_json::from_str::<Value>(&line) else { continue };
+                    let s = Shown {
+                        step: p["step"].as_u64().unwrap_or(0),
+                        steps_total: p["steps_total"].as_u64().unwrap_or(0),
+                        time: p["time"].as_f64().unwrap_or(0.0),
+                        eta: p["eta_seconds"].as_f64().unwrap_or(0.0),
+                    };
+                    if let Some(bar) = &bar {
+                        bar.set_length(s.steps_total);
+                        bar.set_position(s.step);
+                        bar.set_message(format!("t = {:.2} s, ETA {:.0} s", s.time, s.eta));
+                    }
+                    if let Some(entry) =
+                        shown.lock().expect("progress lock").iter_mut().find(|e| e.0 == case.label)
+                    {
+                        entry.1 = s;
+                    }
+                }
+            }
+            child.wait().map(|s| s.to_string())
+        }
+        Err(e) => Err(e),
+    };
+    shown.lock().expect("progress lock").retain(|e| e.0 != case.label);
+    let status = status_of(&case.dir).unwrap_or_else(|| format!("no summary.json ({result:?})"));
+    let message = format!("{} after {:.0} s", status, t0.elapsed().as_secs_f64());
+    match bar {
+        Some(bar) => bar.finish_with_message(message),
+        None => eprintln!("{tag}: [{}] {message}", case.label),
+    }
+}
