@@ -27,12 +27,8 @@ pub struct ConvergenceArgs {
     /// the paper tunnel at Re = 1000 only. About 8 minutes on 2 cores.
     #[arg(long)]
     quick: bool,
-    /// Cases run at once (default: the core count).
-    #[arg(long)]
-    jobs: Option<usize>,
-    /// Rerun cases that already finished.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    batch: runner::BatchArgs,
     /// Results folder (default results/convergence, or results/convergence-quick).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -291,10 +287,8 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let study = cases(args.quick, &out);
     let driver = runner::build_driver(&root)?;
-    let jobs =
-        args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
-    let wall = runner::run_cases(&driver, &runs, jobs, args.force, "convergence");
+    let wall = runner::run_cases(&driver, &runs, args.batch.jobs(), args.batch.force, "convergence");
     let found: Vec<Option<Figures>> =
         study.iter().map(|c| read_summary(&c.run.dir).map(|s| figures(&s))).collect();
     for (c, f) in study.iter().zip(&found) {

@@ -70,12 +70,8 @@ struct SweepArgs {
     /// 0.16 (25 s) = 33 s, i.e. at least 10 shedding cycles after the transient; 25 s with --quick.
     #[arg(long)]
     end: Option<f64>,
-    /// Cases run at once (default: the core count).
-    #[arg(long)]
-    jobs: Option<usize>,
-    /// Rerun cases that already finished.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    batch: runner::BatchArgs,
     /// Results folder (default results/sweep/GEOMETRY-dRES).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -149,10 +145,8 @@ fn sweep(args: SweepArgs) -> Result<()> {
             ],
         })
         .collect();
-    let jobs =
-        args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     eprintln!("sweep: D/dp = {resolution}, {geometry} tunnel, {end} s each");
-    let wall = runner::run_cases(&driver, &runs, jobs, args.force, "sweep");
+    let wall = runner::run_cases(&driver, &runs, args.batch.jobs(), args.batch.force, "sweep");
     std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
     collect(&cases, &out)
 }
@@ -234,8 +228,7 @@ mod tests {
             resolution: None,
             reynolds: vec![100.0],
             end: Some(2.0),
-            jobs: Some(1),
-            force: false,
+            batch: runner::BatchArgs { jobs: Some(1), force: false },
             out: Some(out.clone()),
             driver: Some(driver.clone()),
         };

@@ -13,6 +13,24 @@ use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+/// How a batch runs: shared by the commands that run many cases.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct BatchArgs {
+    /// Cases run at once (default: the core count).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Rerun cases that already finished.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BatchArgs {
+    /// Cases at once: `--jobs`, else the core count.
+    pub fn jobs(&self) -> usize {
+        self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1)
+    }
+}
+
 /// One driver run.
 #[derive(Clone, Debug)]
 pub struct RunCase {
