@@ -69,6 +69,7 @@ fn parameters(dt: f64, preconditioner: Preconditioner) -> StepParameters {
         free_surface_threshold: None,
         collision: Some(CollisionModel::default()),
         shifting: None,
+        corrected_laplacian: false,
         wall_models: [WallModel::FreeSlip; 2].into(),
         numerics: Numerics::default(),
     }

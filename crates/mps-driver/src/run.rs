@@ -214,6 +214,7 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
         free_surface_threshold: scene.free_surface.map(|f| f.threshold),
         collision: scene.collision,
         shifting: scene.shifting,
+        corrected_laplacian: scene.corrected_laplacian,
         wall_models: std::mem::take(&mut built.wall_models).into(),
         numerics: scene.numerics,
     };

@@ -100,6 +100,11 @@ pub struct Scene {
     /// 0.1 l0); `None` (the default) disables it. Free-surface particles never shift.
     #[serde(default)]
     pub shifting: Option<mps_operators::ShiftingModel>,
+    /// First-order corrected Laplacian in the viscous term: each pair contributes `u_j - u_i - (grad u)_i
+    /// r_ij`, with the corrected velocity gradient, so a disordered neighbourhood does not bias the
+    /// viscous force. Default false (the paper's Eq. 6). Costs one more neighbour sweep a step.
+    #[serde(default)]
+    pub corrected_laplacian: bool,
     /// Numerical housekeeping and blow-up limits.
     #[serde(default)]
     pub numerics: Numerics,

@@ -70,6 +70,8 @@ pub struct StepParameters {
     pub collision: Option<CollisionModel>,
     /// Particle shifting after the correction, if any.
     pub shifting: Option<ShiftingModel>,
+    /// First-order corrected velocity Laplacian (see `Operators::velocity_laplacian_corrected`).
+    pub corrected_laplacian: bool,
     /// Wall model by body id (shared: the step reads it while the particles change).
     pub wall_models: std::sync::Arc<[WallModel]>,
     /// Housekeeping.
@@ -205,7 +207,7 @@ impl Simulation {
         s.minimum.resize(n, 0.0);
         s.divergence.resize(n, 0.0);
         s.dirichlet.resize(n, false);
-        if sim.parameters.shifting.is_some() {
+        if sim.parameters.shifting.is_some() || sim.parameters.corrected_laplacian {
             s.shift.resize(n, DVec2::ZERO);
             s.velocity_gradient.resize(n, DMat2::ZERO);
         }
@@ -372,7 +374,21 @@ impl Simulation {
             };
             let acc = &mut self.scratch.acceleration;
             if p.viscosity > 0.0 {
-                ops.velocity_laplacian(&self.particles.velocity, &boundary, &mut self.scratch.laplacian);
+                if p.corrected_laplacian {
+                    ops.velocity_gradient(
+                        &self.particles.velocity,
+                        true,
+                        &mut self.scratch.velocity_gradient,
+                    );
+                    ops.velocity_laplacian_corrected(
+                        &self.particles.velocity,
+                        &boundary,
+                        Some(&self.scratch.velocity_gradient),
+                        &mut self.scratch.laplacian,
+                    );
+                } else {
+                    ops.velocity_laplacian(&self.particles.velocity, &boundary, &mut self.scratch.laplacian);
+                }
                 let nu = p.viscosity;
                 let g = p.body_acceleration;
                 acc.par_iter_mut().zip(self.scratch.laplacian.par_iter()).for_each(|(a, l)| *a = g + nu * *l);

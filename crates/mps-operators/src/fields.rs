@@ -256,6 +256,21 @@ impl<'a> Operators<'a> {
     /// presenting the velocity of their body's [`WallModel`] (`models[body]`). The viscous acceleration is
     /// `nu` times this.
     pub fn velocity_laplacian(&self, velocity: &[DVec2], boundary: &Boundary<'_>, out: &mut [DVec2]) {
+        self.velocity_laplacian_corrected(velocity, boundary, None, out);
+    }
+
+    /// [`Operators::velocity_laplacian`] with the first-order correction when `gradient` (the velocity
+    /// gradient tensor, [`Operators::velocity_gradient`]) is given: each pair contributes
+    /// `(u_j - u_i - (grad u)_i r_ij) w_ij`, which removes the error a disordered neighbourhood makes
+    /// from the linear part of the field (Souto-Iglesias et al. 2013; mps_operators `lapCorrection`). On
+    /// the lattice `sum r_ij w_ij = 0` and the two agree.
+    pub fn velocity_laplacian_corrected(
+        &self,
+        velocity: &[DVec2],
+        boundary: &Boundary<'_>,
+        gradient: Option<&[DMat2]>,
+        out: &mut [DVec2],
+    ) {
         let re = self.constants.laplacian_radius;
         let c = self.constants.laplacian_coefficient();
         out.par_iter_mut().enumerate().for_each(|(i, l)| {
@@ -264,6 +279,7 @@ impl<'a> Operators<'a> {
                 return;
             }
             let ui = velocity[i];
+            let g = gradient.map(|g| g[i]);
             let mut sum = DVec2::ZERO;
             for nb in self.neighbours.neighbours(i, self.positions, re) {
                 let uj = if self.kinds[nb.j] == ParticleKind::Fluid {
@@ -271,7 +287,8 @@ impl<'a> Operators<'a> {
                 } else {
                     boundary.velocity_seen_by(nb.j, ui, velocity[nb.j], nb.displacement)
                 };
-                sum += (uj - ui) * weight(nb.distance, re);
+                let linear = g.map_or(DVec2::ZERO, |g| g * nb.displacement);
+                sum += (uj - ui - linear) * weight(nb.distance, re);
             }
             *l = c * sum;
         });
