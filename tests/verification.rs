@@ -51,6 +51,20 @@ fn shear_wave_decays_at_the_viscous_rate() {
 }
 
 #[test]
+fn taylor_green_vortex_decays_at_the_viscous_rate_with_the_stabilised_scheme() {
+    // Analytic reference (reference-data.md): kinetic energy ~ exp(-16 pi^2 t / Re), fitted over the first
+    // e-fold of the amplitude. The target at 50 x 50 is 10 %; the stabilised scheme of
+    // cases/taylor_green.ron measured +2.8 % (docs/validation.md). Standard MPS blows up before the e-fold,
+    // so surviving the window is part of the test.
+    let s = run_case("taylor_green", &[], "taylor-green");
+    assert_eq!(s["status"], "ok", "{}", s["status"]);
+    assert_eq!(metric(&s, "fit_window_covered"), 1.0);
+    let e = metric(&s, "decay_rate_error");
+    assert!(e.abs() < 0.10, "decay rate error {e}");
+    assert!((metric(&s, "mean_density_ratio") - 1.0).abs() < 0.02);
+}
+
+#[test]
 fn hydrostatic_bottom_pressure_matches_rho_g_h() {
     // rho g (H + l0/2) at the bottom wall layer, time-averaged over the 2 s after settling. The bound
     // is 5 % (the prototype gave +2-3 %: the free-surface particles at P = 0 sit half a spacing below the
