@@ -221,6 +221,37 @@ fn a_time_step_beyond_the_courant_limit_is_refused_or_adapted() {
 }
 
 #[test]
+fn both_ends_of_the_reynolds_range_hold_the_invariants() {
+    // Re = 50 (nu = 0.06, viscosity-limited) and Re = 100,000 (nu = 3e-5, nearly inviscid) in the small
+    // tunnel for 4 s (the warm-up and about three flow-throughs): no blow-up, no particle lost or inside
+    // the body, the mean number density within 6 % of n0 (a disordered arrangement raises it, the weight
+    // being convex: 3.7 % and 4.3 % were measured after 8 s), and the kinetic energy bounded by twice
+    // that of the uniform stream at U = 3 m/s.
+    for re in ["50", "100000"] {
+        let scene = repo().join("tests/scenes/small_tunnel.ron");
+        let mut s = Scene::load(&scene).unwrap().with_overrides(&["time.end=4.0".to_string()]).unwrap();
+        s.viscosity = 3.0 / re.parse::<f64>().unwrap();
+        let out = scratch(&format!("extreme-re{re}"));
+        let summary = run(&s, &out, &RunOptions::default()).unwrap();
+        assert_eq!(summary.status, "ok", "Re {re}");
+        let m = &summary.metrics;
+        let fluid = summary.particles.fluid as u64;
+        assert_eq!(m["fluid_particles_final"].as_u64(), Some(fluid), "Re {re}: particles lost");
+        assert_eq!(m["fluid_inside_body"].as_u64(), Some(0), "Re {re}");
+        let density = m["mean_density_ratio"].as_f64().unwrap();
+        assert!((density - 1.0).abs() < 0.06, "Re {re}: mean density ratio {density}");
+        let uniform = 0.5 * 1000.0 * 0.01 * fluid as f64 * 9.0;
+        let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+        let peak = series
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(2).unwrap().parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        assert!(peak < 2.0 * uniform, "Re {re}: kinetic energy {peak} against {uniform}");
+    }
+}
+
+#[test]
 fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
     // 2000 steps at U = 3 m/s through an 8 m period: every particle is re-injected at the inlet several
     // times. Nothing may be lost, nothing may enter the body, and forces.csv has one row a step.
