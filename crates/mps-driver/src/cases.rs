@@ -784,6 +784,16 @@ impl CylinderObserver {
             params.filter_cutoff_hz = Some(2.0 * first.frequency_hz);
         }
         m.insert("lift_filter_cutoff_hz".into(), json!(params.filter_cutoff_hz));
+        // The base pressure low-passed with the lift's filter: the unfiltered per-step value is dominated by
+        // the method's pressure oscillation; the paper does not say how its Table 2 figure was sampled.
+        if let Some(cutoff) = params.filter_cutoff_hz
+            && let Ok((step, uniform)) = mps_analysis::resample_uniform(&t, &base)
+            && let Ok(filtered) = mps_analysis::lowpass_zero_phase(&uniform, step, cutoff)
+        {
+            let fm = mean(&mut filtered.iter().copied());
+            let fs = (mean(&mut filtered.iter().map(|p| (p - fm).powi(2)))).sqrt();
+            m.insert("base_pressure_std_filtered".into(), json!(fs));
+        }
         match force_statistics(&t, &cd, &cl, &params) {
             Ok(s) => {
                 m.insert("cd_mean".into(), json!(s.cd_mean));
