@@ -7,6 +7,7 @@
 //! and the noisy density source changes the solution completely every step, so a warm start does not
 //! help. A multigrid cycle removes the smooth error components that CG struggles with.
 
+use rayon::prelude::*;
 use sprs::CsMat;
 
 /// Aggregation strength threshold: an off-diagonal counts as strong when it is at least this fraction of
@@ -21,6 +22,12 @@ const COARSEST: usize = 96;
 const OVER_CORRECTION: f64 = 1.85;
 /// Level cap.
 const MAX_LEVELS: usize = 12;
+/// Levels with at least this many rows are smoothed block-parallel ([`block_gauss_seidel`]); smaller ones
+/// serially, where a fork-join would cost more than the sweep.
+const PARALLEL_ROWS: usize = 8192;
+/// Rows per block of the parallel smoother and residual: fixed, so the result does not depend on the
+/// number of threads. With the particles in cell order a block is a compact patch of the domain.
+const BLOCK: usize = 1024;
 
 /// A CSR matrix owned by a coarse level.
 #[derive(Default, Clone)]
@@ -65,6 +72,8 @@ struct Level {
     x: Vec<f64>,
     b: Vec<f64>,
     r: Vec<f64>,
+    /// The iterate before a block smoother sweep.
+    snapshot: Vec<f64>,
 }
 
 /// The multigrid hierarchy and its work space.
@@ -218,7 +227,7 @@ impl Multigrid {
             let level = &mut head[depth];
             let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
             level.x.iter_mut().for_each(|v| *v = 0.0);
-            gauss_seidel(view, &level.b, &mut level.x, false);
+            gauss_seidel(view, &level.b, &mut level.x, &mut level.snapshot, false);
             residual(view, &level.b, &level.x, &mut level.r);
             let coarse = &mut tail[0];
             coarse.b.iter_mut().for_each(|v| *v = 0.0);
@@ -235,7 +244,7 @@ impl Multigrid {
             level.x[i] += scale * coarse.x[agg as usize];
         }
         let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
-        gauss_seidel(view, &level.b, &mut level.x, true);
+        gauss_seidel(view, &level.b, &mut level.x, &mut level.snapshot, true);
     }
 
     fn solve_coarsest(&mut self, depth: usize) {
@@ -394,8 +403,12 @@ fn galerkin(
 }
 
 /// One Gauss-Seidel sweep, forward or backward.
-fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], backward: bool) {
+fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {
     let n = a.rows();
+    if n >= PARALLEL_ROWS {
+        block_gauss_seidel(a, b, x, snapshot, backward);
+        return;
+    }
     let mut sweep = |i: usize| {
         let mut s = b[i];
         for k in a.indptr[i]..a.indptr[i + 1] {
@@ -415,13 +428,55 @@ fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], backward: bool) {
     }
 }
 
+/// Hybrid (block) Gauss-Seidel: the rows are cut into fixed blocks of [`BLOCK`] consecutive rows, swept in
+/// parallel; inside a block the sweep is Gauss-Seidel, across blocks it reads the values from before the
+/// sweep (`snapshot`), i.e. Jacobi. Because the blocks do not depend on the thread count and every block
+/// reads only its own fresh values and the snapshot, the result is the same on any number of threads. The
+/// backward sweep is the transpose of the forward one, so the V-cycle stays a symmetric preconditioner;
+/// for the weakly diagonally dominant pressure matrix the block smoother converges (its splitting
+/// `D - |off-block part|` is non-negative).
+fn block_gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {
+    snapshot.clear();
+    snapshot.extend_from_slice(x);
+    let snapshot = &snapshot[..];
+    x.par_chunks_mut(BLOCK).enumerate().for_each(|(block, xs)| {
+        let start = block * BLOCK;
+        let end = start + xs.len();
+        let mut sweep = |i: usize| {
+            let mut s = b[i];
+            for k in a.indptr[i]..a.indptr[i + 1] {
+                let j = a.indices[k];
+                let xj = if (start..end).contains(&j) { xs[j - start] } else { snapshot[j] };
+                s -= a.data[k] * xj;
+            }
+            xs[i - start] += s / a.data[a.diagonal[i]];
+        };
+        if backward {
+            (start..end).rev().for_each(&mut sweep);
+        } else {
+            (start..end).for_each(&mut sweep);
+        }
+    });
+}
+
 /// `r = b - A x`.
 fn residual(a: View<'_>, b: &[f64], x: &[f64], r: &mut [f64]) {
-    for i in 0..a.rows() {
+    let row = |i: usize| {
         let mut s = b[i];
         for k in a.indptr[i]..a.indptr[i + 1] {
             s -= a.data[k] * x[a.indices[k]];
         }
-        r[i] = s;
+        s
+    };
+    if a.rows() >= PARALLEL_ROWS {
+        r.par_chunks_mut(BLOCK).enumerate().for_each(|(block, rs)| {
+            for (k, v) in rs.iter_mut().enumerate() {
+                *v = row(block * BLOCK + k);
+            }
+        });
+    } else {
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = row(i);
+        }
     }
 }

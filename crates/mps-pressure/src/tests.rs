@@ -213,3 +213,23 @@ fn multigrid_hierarchy_solves_larger_systems_like_dic() {
         }
     }
 }
+
+#[test]
+fn block_smoother_gives_the_same_bits_on_one_and_two_threads() {
+    // 12,000 unknowns: the finest level (over 8,192 rows) uses the block-parallel Gauss-Seidel smoother.
+    // Its blocks are fixed and read only their own fresh values and the sweep's snapshot, so the solution
+    // must not depend on the thread count, to the last bit; it must also still match DIC.
+    let c = case(120, 100, [true, false]);
+    let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > 9.9).collect();
+    let solve = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| solve_case(&c, &dirichlet, Preconditioner::Multigrid, 0.0).1)
+    };
+    let (one, two) = (solve(1), solve(2));
+    assert!(one == two, "the multigrid solution differs between 1 and 2 threads");
+    let (_, reference) = solve_case(&c, &dirichlet, Preconditioner::IncompleteCholesky, 0.0);
+    let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (a, b) in one.iter().zip(&reference) {
+        assert!((a - b).abs() < 1e-7 * scale, "{a} vs {b}");
+    }
+}
