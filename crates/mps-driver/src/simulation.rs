@@ -453,6 +453,7 @@ impl Simulation {
                         * collision.boundary_impulse(
                             &ops,
                             &self.particles.velocity,
+                            &self.scratch.delta_velocity,
                             &self.particles.body,
                             body,
                         )
@@ -606,6 +607,7 @@ impl Simulation {
             self.rebuild_neighbours()?;
             rebuilds += 1;
         }
+        let u_max = self.max_fluid_speed().0;
         let p = &mut self.particles;
         let ops = Operators::new(&p.position, &p.kind, &self.neighbours, &self.constants);
         ops.shifting_direction(&mut self.scratch.shift);
@@ -613,15 +615,7 @@ impl Simulation {
             let corrected = self.parameters.pressure.corrected_gradient;
             ops.velocity_gradient(&p.velocity, corrected, &mut self.scratch.velocity_gradient);
         }
-        // The maximum is independent of the reduction order, so this stays deterministic.
         let kinds = &p.kind;
-        let u_max = p
-            .velocity
-            .par_iter()
-            .enumerate()
-            .filter(|(i, _)| kinds[*i] == ParticleKind::Fluid)
-            .map(|(_, u)| u.length())
-            .reduce(|| 0.0, f64::max);
         let scale = shift.coefficient * u_max * self.parameters.dt;
         let cap = shift.max_ratio * self.constants.spacing;
         let (direction, gradient, surface) =
@@ -666,11 +660,7 @@ impl Simulation {
         if !bad.is_empty() {
             return Err(blow_up(format!("{} particles with NaN or infinite state", bad.len()), bad));
         }
-        let (fastest, max_speed) = (0..p.len())
-            .into_par_iter()
-            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .map(|i| (i, p.velocity[i].length()))
-            .reduce(|| (usize::MAX, 0.0), |a, b| if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a });
+        let (max_speed, fastest) = self.max_fluid_speed();
         let courant = max_speed * self.parameters.dt / self.constants.spacing;
         if courant > self.parameters.numerics.blow_up_courant {
             return Err(blow_up(
@@ -678,7 +668,7 @@ impl Simulation {
                     "runaway velocity {max_speed:.4e} m/s (Courant {courant:.3} > limit {})",
                     self.parameters.numerics.blow_up_courant
                 ),
-                vec![fastest],
+                fastest.into_iter().collect(),
             ));
         }
         let limit = self.parameters.numerics.collapse_distance * self.constants.spacing;

@@ -134,7 +134,7 @@ impl<'a> Operators<'a> {
                 sum += pair * nb.displacement * w;
                 if corrected {
                     let r = nb.displacement;
-                    moment += DMat2::from_cols(r * r.x * w, r * r.y * w);
+                    moment += outer(r, r, w);
                     count += 1;
                 }
             }
@@ -160,9 +160,9 @@ impl<'a> Operators<'a> {
             for nb in self.neighbours.neighbours(i, self.positions, re) {
                 let w = weight(nb.distance, re) / (nb.distance * nb.distance);
                 let (r, du) = (nb.displacement, velocity[nb.j] - velocity[i]);
-                sum += DMat2::from_cols(du * r.x * w, du * r.y * w);
+                sum += outer(du, r, w);
                 if corrected {
-                    moment += DMat2::from_cols(r * r.x * w, r * r.y * w);
+                    moment += outer(r, r, w);
                     count += 1;
                 }
             }
@@ -322,6 +322,12 @@ impl Boundary<'_> {
         let model = self.models.get(self.body[j] as usize).copied().unwrap_or_default();
         boundary_velocity(model, fluid_velocity, wall_velocity, displacement, self.normal[j], self.depth[j])
     }
+}
+
+/// `w a b^T` (column `k` is `a b_k w`): the pair term of the moment matrix and of the velocity gradient.
+#[inline]
+fn outer(a: DVec2, b: DVec2, w: f64) -> DMat2 {
+    DMat2::from_cols(a * b.x * w, a * b.y * w)
 }
 
 /// The inverse of the gradient moment matrix, or the identity where it is near singular (too few

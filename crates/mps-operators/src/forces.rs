@@ -77,17 +77,22 @@ impl CollisionModel {
     /// fluid-boundary pairs that [`CollisionModel::velocity_changes`] treats as colliding, with the same
     /// state. `mass * this / dt` is the force the collisions exert on the body (N/m), the reaction of the
     /// impulses the fluid receives; it belongs to the momentum-consistent body force. Deterministic.
+    ///
+    /// `delta_velocity` is the output of that [`CollisionModel::velocity_changes`] call: only particles it
+    /// changed can have a colliding pair, so the others are skipped without a neighbour search (the pass
+    /// runs every step on the hot path, and only a few dozen particles collide).
     pub fn boundary_impulse(
         &self,
         ops: &Operators<'_>,
         velocity: &[DVec2],
+        delta_velocity: &[DVec2],
         body: &[u32],
         body_id: u32,
     ) -> DVec2 {
         let boundary_limit = self.boundary_distance_ratio * ops.constants.spacing;
         let e = self.restitution;
         mps_core::deterministic_sum(ops.positions.len(), |i| {
-            if ops.kinds[i] != ParticleKind::Fluid {
+            if ops.kinds[i] != ParticleKind::Fluid || delta_velocity[i] == DVec2::ZERO {
                 return DVec2::ZERO;
             }
             let mut sum = DVec2::ZERO;
