@@ -74,6 +74,74 @@ struct Level {
     r: Vec<f64>,
     /// The iterate before a block smoother sweep.
     snapshot: Vec<f64>,
+    /// This level's matrix with every row split by block, for [`block_gauss_seidel`] (levels with at
+    /// least [`PARALLEL_ROWS`] rows).
+    blocks: BlockSplit,
+}
+
+/// A matrix with the entries of every row reordered for the block smoother: first the columns outside the
+/// row's block (read from the snapshot, global index), then those inside it (read from the block's fresh
+/// values, index relative to the block start). The smoother's inner loops then run without a branch per
+/// entry, which a per-entry "is this column in my block" test costs (a third of the step at 26k particles
+/// before this split, see docs/performance.md).
+#[derive(Default)]
+struct BlockSplit {
+    /// Row starts (the matrix's own `indptr`: a row keeps its length).
+    indptr: Vec<usize>,
+    /// First in-block entry of every row.
+    split: Vec<usize>,
+    columns: Vec<u32>,
+    data: Vec<f64>,
+    inverse_diagonal: Vec<f64>,
+}
+
+impl BlockSplit {
+    fn build(&mut self, a: View<'_>) {
+        let n = a.rows();
+        let nnz = a.indptr[n];
+        self.indptr.clear();
+        self.indptr.extend_from_slice(a.indptr);
+        self.split.resize(n, 0);
+        self.columns.resize(nnz, 0);
+        self.data.resize(nnz, 0.0);
+        self.inverse_diagonal.resize(n, 0.0);
+        // Cut the entry arrays at the block boundaries so that each block fills its own rows in parallel.
+        let mut parts = Vec::with_capacity(n.div_ceil(BLOCK));
+        let (mut columns, mut data) = (&mut self.columns[..], &mut self.data[..]);
+        let mut split = &mut self.split[..];
+        let mut inverse_diagonal = &mut self.inverse_diagonal[..];
+        for block in 0..n.div_ceil(BLOCK) {
+            let (start, end) = (block * BLOCK, ((block + 1) * BLOCK).min(n));
+            let len = a.indptr[end] - a.indptr[start];
+            let (c, c_rest) = std::mem::take(&mut columns).split_at_mut(len);
+            let (d, d_rest) = std::mem::take(&mut data).split_at_mut(len);
+            let (s, s_rest) = std::mem::take(&mut split).split_at_mut(end - start);
+            let (v, v_rest) = std::mem::take(&mut inverse_diagonal).split_at_mut(end - start);
+            (columns, data, split, inverse_diagonal) = (c_rest, d_rest, s_rest, v_rest);
+            parts.push((start, end, c, d, s, v));
+        }
+        parts.into_par_iter().for_each(|(start, end, columns, data, split, inverse_diagonal)| {
+            let base = a.indptr[start];
+            for i in start..end {
+                let mut out = a.indptr[i] - base;
+                let inside = |j: usize| (start..end).contains(&j);
+                for pass_inside in [false, true] {
+                    if pass_inside {
+                        split[i - start] = out + base;
+                    }
+                    for k in a.indptr[i]..a.indptr[i + 1] {
+                        let j = a.indices[k];
+                        if inside(j) == pass_inside {
+                            columns[out] = if pass_inside { (j - start) as u32 } else { j as u32 };
+                            data[out] = a.data[k];
+                            out += 1;
+                        }
+                    }
+                }
+                inverse_diagonal[i - start] = 1.0 / a.data[a.diagonal[i]];
+            }
+        });
+    }
 }
 
 /// The multigrid hierarchy and its work space.
@@ -147,11 +215,20 @@ impl Multigrid {
             depth += 1;
         }
         self.levels.truncate(depth + 1);
+        let last = self.levels.len() - 1;
         for (k, level) in self.levels.iter_mut().enumerate() {
             let n = if k == 0 { a.rows() } else { level.matrix.rows() };
             level.x.resize(n, 0.0);
             level.b.resize(n, 0.0);
             level.r.resize(n, 0.0);
+            if n >= PARALLEL_ROWS && k < last {
+                let view = if k == 0 {
+                    View { indptr, indices: a.indices(), data: a.data(), diagonal: &self.level0_diagonal }
+                } else {
+                    View::of(&level.matrix)
+                };
+                level.blocks.build(view);
+            }
         }
         self.factor_coarsest(a);
     }
@@ -227,7 +304,7 @@ impl Multigrid {
             let level = &mut head[depth];
             let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
             level.x.iter_mut().for_each(|v| *v = 0.0);
-            gauss_seidel(view, &level.b, &mut level.x, &mut level.snapshot, false);
+            gauss_seidel(view, &level.blocks, &level.b, &mut level.x, &mut level.snapshot, false);
             residual(view, &level.b, &level.x, &mut level.r);
             let coarse = &mut tail[0];
             coarse.b.iter_mut().for_each(|v| *v = 0.0);
@@ -244,7 +321,7 @@ impl Multigrid {
             level.x[i] += scale * coarse.x[agg as usize];
         }
         let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
-        gauss_seidel(view, &level.b, &mut level.x, &mut level.snapshot, true);
+        gauss_seidel(view, &level.blocks, &level.b, &mut level.x, &mut level.snapshot, true);
     }
 
     fn solve_coarsest(&mut self, depth: usize) {
@@ -403,10 +480,17 @@ fn galerkin(
 }
 
 /// One Gauss-Seidel sweep, forward or backward.
-fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {
+fn gauss_seidel(
+    a: View<'_>,
+    blocks: &BlockSplit,
+    b: &[f64],
+    x: &mut [f64],
+    snapshot: &mut Vec<f64>,
+    backward: bool,
+) {
     let n = a.rows();
     if n >= PARALLEL_ROWS {
-        block_gauss_seidel(a, b, x, snapshot, backward);
+        block_gauss_seidel(blocks, b, x, snapshot, backward);
         return;
     }
     let mut sweep = |i: usize| {
@@ -435,7 +519,7 @@ fn gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, 
 /// backward sweep is the transpose of the forward one, so the V-cycle stays a symmetric preconditioner;
 /// for the weakly diagonally dominant pressure matrix the block smoother converges (its splitting
 /// `D - |off-block part|` is non-negative).
-fn block_gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {
+fn block_gauss_seidel(a: &BlockSplit, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {
     snapshot.clear();
     snapshot.extend_from_slice(x);
     let snapshot = &snapshot[..];
@@ -444,12 +528,14 @@ fn block_gauss_seidel(a: View<'_>, b: &[f64], x: &mut [f64], snapshot: &mut Vec<
         let end = start + xs.len();
         let mut sweep = |i: usize| {
             let mut s = b[i];
-            for k in a.indptr[i]..a.indptr[i + 1] {
-                let j = a.indices[k];
-                let xj = if (start..end).contains(&j) { xs[j - start] } else { snapshot[j] };
-                s -= a.data[k] * xj;
+            let (row_start, split, row_end) = (a.indptr[i], a.split[i], a.indptr[i + 1]);
+            for (&c, &v) in a.columns[row_start..split].iter().zip(&a.data[row_start..split]) {
+                s -= v * snapshot[c as usize];
             }
-            xs[i - start] += s / a.data[a.diagonal[i]];
+            for (&c, &v) in a.columns[split..row_end].iter().zip(&a.data[split..row_end]) {
+                s -= v * xs[c as usize];
+            }
+            xs[i - start] += s * a.inverse_diagonal[i];
         };
         if backward {
             (start..end).rev().for_each(&mut sweep);
