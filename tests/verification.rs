@@ -369,7 +369,7 @@ fn a_killed_run_resumes_to_identical_results() {
     assert!(status.success());
 
     let killed = scratch("resume-killed");
-    let mut child = std::process::Command::new(driver)
+    let child = std::process::Command::new(driver)
         .arg("run")
         .arg(&scene)
         .arg("--out")
@@ -378,13 +378,7 @@ fn a_killed_run_resumes_to_identical_results() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let started = std::time::Instant::now();
-    while !killed.join("checkpoint.json").exists() {
-        assert!(started.elapsed().as_secs() < 120, "no checkpoint was written");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    kill_after_checkpoint(child, &killed);
     // The killed run's MCAP recording lacks its summary and footer, but every chunk flushed before the
     // checkpoint (the recording is flushed first) reads back: steps 1..=k in order on /solver and /forces.
     let (solver, forces, frames) = read_recording(&killed.join("recording.mcap"), true);
@@ -423,6 +417,17 @@ fn a_killed_run_resumes_to_identical_results() {
     assert!(killed.join(format!("recording-from-{k}.mcap")).exists());
 }
 
+/// SIGKILLs `child` as soon as its run folder `dir` holds a checkpoint.
+fn kill_after_checkpoint(mut child: std::process::Child, dir: &Path) {
+    let started = std::time::Instant::now();
+    while !dir.join("checkpoint.json").exists() {
+        assert!(started.elapsed().as_secs() < 120, "no checkpoint was written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
 /// Reads an MCAP recording: the `step` of every `/solver` message, the number of `/forces` messages and of
 /// `/particles` frames. `truncated`: the file may lack its end (read up to the first unreadable record).
 fn read_recording(path: &Path, truncated: bool) -> (Vec<u64>, usize, usize) {
@@ -449,4 +454,72 @@ fn read_recording(path: &Path, truncated: bool) -> (Vec<u64>, usize, usize) {
         }
     }
     (solver, forces, frames)
+}
+
+/// `mps-driver study`: the case index comes from `--index` or SLURM_ARRAY_TASK_ID (as in a Slurm job
+/// array), a finished case is not rerun, a killed case continues from its checkpoint to the same numbers
+/// as an uninterrupted run, and a bad index names the valid range.
+#[test]
+fn study_cases_run_by_index_skip_finished_ones_and_resume_killed_ones() {
+    use mps_driver::study::{Study, StudyCase, StudyKind};
+    let driver = env!("CARGO_BIN_EXE_mps-driver");
+    let scene = repo().join("tests/scenes/small_tunnel.ron").display().to_string();
+    let dir = scratch("study");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = |name: &str| StudyCase {
+        label: name.into(),
+        dir: name.into(),
+        args: [&scene, "--set", "time.end=1.2", "--set", "output.checkpoint_every=100"]
+            .map(String::from)
+            .to_vec(),
+    };
+    let file = dir.join("study.ron");
+    Study { kind: StudyKind::Convergence { quick: true }, cases: vec![case("whole"), case("killed")] }
+        .save(&file)
+        .unwrap();
+    let study = |index: Option<&str>, env: Option<&str>| {
+        let mut c = std::process::Command::new(driver);
+        c.arg("study").arg(&file).args(["--progress", "none"]).env_remove("SLURM_ARRAY_TASK_ID");
+        if let Some(i) = index {
+            c.args(["--index", i]);
+        }
+        if let Some(e) = env {
+            c.env("SLURM_ARRAY_TASK_ID", e);
+        }
+        c
+    };
+    // Case 0 through the Slurm variable.
+    let out = study(None, Some("0")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary = dir.join("whole/summary.json");
+    let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    let out = study(Some("0"), None).output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("already finished"));
+    assert_eq!(std::fs::metadata(&summary).unwrap().modified().unwrap(), before, "a finished case was rerun");
+
+    // Case 1: killed after its first checkpoint, then started again the same way.
+    let child = study(Some("1"), None).stdout(std::process::Stdio::null()).spawn().unwrap();
+    let killed = dir.join("killed");
+    kill_after_checkpoint(child, &killed);
+    let out = study(Some("1"), None).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("continuing from"), "the killed case restarted");
+    let a = std::fs::read(dir.join("whole/forces.csv")).unwrap();
+    let b = std::fs::read(killed.join("forces.csv")).unwrap();
+    assert!(a == b, "forces.csv of the resumed case differs from the uninterrupted one");
+
+    // Errors name the range or the missing variable.
+    let out = study(Some("2"), None).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("case index 2 is out of range") && err.contains("(0 to 1)"),
+        "{err}"
+    );
+    let out = study(None, None).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("SLURM_ARRAY_TASK_ID not set"), "{err}");
+    let out = study(None, Some("x")).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("SLURM_ARRAY_TASK_ID = \"x\""));
+    let _ = std::fs::remove_dir_all(&dir);
 }

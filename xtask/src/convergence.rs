@@ -29,6 +29,8 @@ pub struct ConvergenceArgs {
     quick: bool,
     #[command(flatten)]
     batch: runner::BatchArgs,
+    #[command(flatten)]
+    slurm: crate::launch::SlurmArgs,
     /// Results folder (default results/convergence, or results/convergence-quick).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -288,7 +290,22 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
     let study = cases(args.quick, &out);
     let driver = runner::build_driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
-    let wall = runner::run_cases(&driver, &runs, args.batch.jobs(), args.batch.force, "convergence");
+    let kind = mps_driver::study::StudyKind::Convergence { quick: args.quick };
+    let study_path = crate::launch::write_study(&out, kind, &runs)?;
+    match crate::launch::launch(&driver, &study_path, &args.batch, &args.slurm, "convergence")? {
+        crate::launch::Launched::Collect(wall) => {
+            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
+            collect(&out, args.quick)
+        }
+        crate::launch::Launched::Elsewhere => Ok(()),
+    }
+}
+
+/// Tables and plot of the convergence study in `out` from its cases' `summary.json` (the batch wall time
+/// from `wall_seconds.txt` when the local or MPI launcher wrote one).
+pub fn collect(out: &Path, quick: bool) -> Result<()> {
+    let study = cases(quick, out);
+    let wall = std::fs::read_to_string(out.join("wall_seconds.txt")).ok().and_then(|t| t.trim().parse().ok());
     let found: Vec<Option<Figures>> =
         study.iter().map(|c| read_summary(&c.run.dir).map(|s| figures(&s))).collect();
     for (c, f) in study.iter().zip(&found) {
@@ -302,8 +319,8 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
         }
     }
     let rows = rows(&study, &found);
-    write_tables(&rows, &out, wall)?;
-    plot(&rows, &out)?;
+    write_tables(&rows, out, wall)?;
+    plot(&rows, out)?;
     eprintln!(
         "convergence: wrote convergence.csv, convergence.md and convergence.svg/.png in {}",
         out.display()
@@ -311,7 +328,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
     Ok(())
 }
 
-fn write_tables(rows: &[Row], out: &Path, wall: f64) -> Result<()> {
+fn write_tables(rows: &[Row], out: &Path, wall: Option<f64>) -> Result<()> {
     let num = |v: Option<f64>, digits: usize| v.map_or(String::new(), |x| format!("{x:.digits$}"));
     let mut csv = String::from(
         "axis,case,setting,particles,steps,wall_seconds,strouhal,cd_mean,cl_rms,base_pressure_mean,base_pressure_std,error_strouhal,error_cd,frontier,status\n",
@@ -319,7 +336,8 @@ fn write_tables(rows: &[Row], out: &Path, wall: f64) -> Result<()> {
     let mut md = format!(
         "Errors are relative to the finest / most accurate run of each axis (the open-tunnel resolution \
          axis: to the unconfined literature, St {OPEN_RE100_STROUHAL}, Cd {OPEN_RE100_DRAG}). Batch wall time \
-         {wall:.0} s.\n\n| axis | case | setting | particles | steps | wall s | St | Cd | Cl rms | p_base mean (Pa) | p_base std (Pa) | St error | Cd error | frontier | status |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n"
+         {}.\n\n| axis | case | setting | particles | steps | wall s | St | Cd | Cl rms | p_base mean (Pa) | p_base std (Pa) | St error | Cd error | frontier | status |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n",
+        wall.map_or("not recorded (the cases ran through Slurm)".to_string(), |w| format!("{w:.0} s"))
     );
     for r in rows {
         let f = &r.figures;
@@ -484,7 +502,7 @@ mod tests {
         assert!(!find(Axis::Tolerance, "tol 1e-4").frontier);
         assert!(!find(Axis::TimeStep, "dt x2").frontier);
         std::fs::create_dir_all(&out).unwrap();
-        write_tables(&rows, &out, 1.0).unwrap();
+        write_tables(&rows, &out, Some(1.0)).unwrap();
         plot(&rows, &out).unwrap();
         assert!(out.join("convergence.png").exists() && out.join("convergence.svg").exists());
         let md = std::fs::read_to_string(out.join("convergence.md")).unwrap();

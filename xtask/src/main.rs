@@ -8,9 +8,13 @@
 //! Table 4 (plus 200), each case as its own `mps-driver run` with its own output folder, concurrently up to
 //! the core count, and collects every case's `summary.json` into `sweep.csv` and `sweep.md`.
 //!
-//! Resumable: a case whose `summary.json` says `"status": "ok"` is not run again unless `--force`. A failed
-//! case is reported and does not stop the others. Results are read from `summary.json` only, never from a
-//! run's standard output.
+//! Resumable: a case whose `summary.json` says `"status": "ok"` is not run again unless `--force`; a killed
+//! case continues from its checkpoint. A failed case is reported and does not stop the others. Results are
+//! read from `summary.json` only, never from a run's standard output.
+//!
+//! Both studies are written as a `study.ron` case list into their results folder and run by a launcher
+//! (`--launcher local|slurm|mpi`, see `launch.rs`); `cargo xtask collect DIR` rebuilds the tables and
+//! plots of a study folder from its cases' `summary.json`, wherever they ran.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -19,6 +23,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 mod convergence;
+mod launch;
+#[cfg(feature = "mpi")]
+mod mpi_launch;
 mod plot;
 mod render;
 mod runner;
@@ -42,6 +49,13 @@ enum Task {
     /// The speed-accuracy study: resolution (the paper's Tables 1-2), time step, solver tolerance and
     /// boundary construction, with the error against wall time.
     Convergence(convergence::ConvergenceArgs),
+    /// Gather a study folder's case results (`study.ron` and every case's `summary.json`) into its tables
+    /// and plots; missing and failed cases are named. Used by the Slurm collect job; works on any copy of
+    /// the results folder.
+    Collect {
+        /// The study's results folder (the one holding study.ron).
+        dir: PathBuf,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
@@ -70,8 +84,14 @@ struct SweepArgs {
     /// 0.16 (25 s) = 33 s, i.e. at least 10 shedding cycles after the transient; 25 s with --quick.
     #[arg(long)]
     end: Option<f64>,
+    /// Extra scene overrides for every case, as for `mps-driver run --set PATH=VALUE` (repeatable), e.g.
+    /// `--set output.recording=false` or `--set setup.analysis_start=10`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
     #[command(flatten)]
     batch: runner::BatchArgs,
+    #[command(flatten)]
+    slurm: launch::SlurmArgs,
     /// Results folder (default results/sweep/GEOMETRY-dRES).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -90,6 +110,30 @@ fn main() -> Result<()> {
         Task::Sweep(args) => sweep(args),
         Task::Render(args) => render::render(args),
         Task::Convergence(args) => convergence::convergence(args),
+        Task::Collect { dir } => collect_study(&dir),
+    }
+}
+
+/// `cargo xtask collect DIR`.
+fn collect_study(dir: &Path) -> Result<()> {
+    let study = mps_driver::study::Study::load(&dir.join(mps_driver::study::STUDY_FILE))?;
+    match study.kind {
+        mps_driver::study::StudyKind::Sweep { reynolds, .. } => {
+            anyhow::ensure!(
+                reynolds.len() == study.cases.len(),
+                "{}: {} Reynolds numbers for {} cases",
+                dir.display(),
+                reynolds.len(),
+                study.cases.len()
+            );
+            let cases: Vec<Case> = reynolds
+                .iter()
+                .zip(&study.cases)
+                .map(|(&re, c)| Case { reynolds: re, dir: dir.join(&c.dir) })
+                .collect();
+            collect(&cases, dir)
+        }
+        mps_driver::study::StudyKind::Convergence { quick } => convergence::collect(dir, quick),
     }
 }
 
@@ -131,7 +175,7 @@ fn sweep(args: SweepArgs) -> Result<()> {
         .map(|case| RunCase {
             label: format!("Re {}", format_re(case.reynolds)),
             dir: case.dir.clone(),
-            args: vec![
+            args: [
                 "--reynolds".into(),
                 case.reynolds.to_string(),
                 "--resolution".into(),
@@ -142,13 +186,27 @@ fn sweep(args: SweepArgs) -> Result<()> {
                 format!("time.end={end}"),
                 "--set".into(),
                 format!("name=cylinder-re{}", format_re(case.reynolds)),
-            ],
+            ]
+            .into_iter()
+            .chain(args.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]))
+            .collect(),
         })
         .collect();
     eprintln!("sweep: D/dp = {resolution}, {geometry} tunnel, {end} s each");
-    let wall = runner::run_cases(&driver, &runs, args.batch.jobs(), args.batch.force, "sweep");
-    std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
-    collect(&cases, &out)
+    let kind = mps_driver::study::StudyKind::Sweep {
+        geometry: geometry.to_string(),
+        resolution,
+        end,
+        reynolds: reynolds.clone(),
+    };
+    let study = launch::write_study(&out, kind, &runs)?;
+    match launch::launch(&driver, &study, &args.batch, &args.slurm, "sweep")? {
+        launch::Launched::Collect(wall) => {
+            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
+            collect(&cases, &out)
+        }
+        launch::Launched::Elsewhere => Ok(()),
+    }
 }
 
 fn format_re(re: f64) -> String {
@@ -228,7 +286,9 @@ mod tests {
             resolution: None,
             reynolds: vec![100.0],
             end: Some(2.0),
-            batch: runner::BatchArgs { jobs: Some(1), force: false },
+            set: Vec::new(),
+            batch: runner::BatchArgs { jobs: Some(1), force: false, launcher: launch::Launcher::Local },
+            slurm: launch::SlurmArgs::default(),
             out: Some(out.clone()),
             driver: Some(driver.clone()),
         };

@@ -1,5 +1,6 @@
-//! Runs many driver cases concurrently, each as its own `mps-driver run` process with its own output
-//! folder, with a progress display per case. Shared by `sweep` and `convergence`.
+//! The local launcher: runs the cases of a study file concurrently, each as its own `mps-driver study FILE
+//! --index N` process with its own output folder, with a progress display per case. Shared by `sweep`
+//! and `convergence`.
 //!
 //! Resumable: a case whose `summary.json` says `"status": "ok"` is skipped unless `force`. A failed case is
 //! reported and does not stop the others. Progress comes from the driver's `--progress json` lines on its
@@ -22,6 +23,10 @@ pub struct BatchArgs {
     /// Rerun cases that already finished.
     #[arg(long)]
     pub force: bool,
+    /// Where the cases run: `local` (this machine, `--jobs` at a time), `slurm` (a job array) or `mpi`
+    /// (over the ranks of `mpirun`; needs `--features mpi`).
+    #[arg(long, value_enum, default_value = "local")]
+    pub launcher: crate::launch::Launcher,
 }
 
 impl BatchArgs {
@@ -56,15 +61,14 @@ pub fn build_driver(root: &Path) -> Result<PathBuf> {
 }
 
 /// The parsed `summary.json` of a run folder, if there is one.
+///
+/// Also used for a case folder of a study: [`mps_driver::study::status_of`] reads the same field.
 pub fn read_summary(dir: &Path) -> Option<Value> {
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     serde_json::from_str(&text).ok()
 }
 
-/// The `status` of a run folder's `summary.json`.
-pub fn status_of(dir: &Path) -> Option<String> {
-    read_summary(dir).and_then(|s| s["status"].as_str().map(str::to_string))
-}
+pub use mps_driver::study::status_of;
 
 /// Latest progress of a running case.
 #[derive(Clone, Default)]
@@ -75,10 +79,34 @@ struct Shown {
     eta: f64,
 }
 
-/// Runs the pending cases (all of them with `force`), `jobs` at a time. `tag` prefixes the messages.
-/// Returns the wall seconds of the whole batch.
-pub fn run_cases(driver: &Path, cases: &[RunCase], jobs: usize, force: bool, tag: &str) -> f64 {
-    let pending: Vec<&RunCase> =
+/// One case of a study file, ready to run.
+struct Pending<'a> {
+    index: usize,
+    label: &'a str,
+    dir: PathBuf,
+}
+
+/// Runs the pending cases of the study at `study_path` (all of them with `force`), `jobs` at a time. `tag`
+/// prefixes the messages. Returns the wall seconds of the whole batch.
+pub fn run_cases(
+    driver: &Path,
+    study_path: &Path,
+    study: &mps_driver::study::Study,
+    jobs: usize,
+    force: bool,
+    tag: &str,
+) -> f64 {
+    let cases: Vec<Pending<'_>> = study
+        .cases
+        .iter()
+        .enumerate()
+        .map(|(index, c)| Pending {
+            index,
+            label: &c.label,
+            dir: mps_driver::study::Study::case_dir(study_path, c),
+        })
+        .collect();
+    let pending: Vec<&Pending<'_>> =
         cases.iter().filter(|c| force || status_of(&c.dir).as_deref() != Some("ok")).collect();
     eprintln!(
         "{tag}: {} cases ({} to run, {} already done), {jobs} at a time",
@@ -121,7 +149,7 @@ pub fn run_cases(driver: &Path, cases: &[RunCase], jobs: usize, force: bool, tag
                 scope.spawn(|| {
                     loop {
                         let Some(case) = queue.lock().expect("queue").next() else { break };
-                        run_one(driver, case, bars.as_ref(), &shown, tag);
+                        run_one(driver, study_path, case, force, bars.as_ref(), &shown, tag);
                     }
                 })
             })
@@ -138,7 +166,9 @@ pub fn run_cases(driver: &Path, cases: &[RunCase], jobs: usize, force: bool, tag
 
 fn run_one(
     driver: &Path,
-    case: &RunCase,
+    study_path: &Path,
+    case: &Pending<'_>,
+    force: bool,
     bars: Option<&indicatif::MultiProgress>,
     shown: &Mutex<Vec<(String, Shown)>>,
     tag: &str,
@@ -150,20 +180,19 @@ fn run_one(
                 .expect("valid template")
                 .progress_chars("=> "),
         );
-        bar.set_prefix(case.label.clone());
+        bar.set_prefix(case.label.to_string());
         bar
     });
     if bar.is_none() {
         eprintln!("{tag}: [{}] started", case.label);
     }
-    shown.lock().expect("progress lock").push((case.label.clone(), Shown::default()));
+    shown.lock().expect("progress lock").push((case.label.to_string(), Shown::default()));
     let t0 = Instant::now();
     let child = Command::new(driver)
-        .arg("run")
-        .args(&case.args)
-        .arg("--out")
-        .arg(&case.dir)
-        .args(["--progress", "json"])
+        .arg("study")
+        .arg(study_path)
+        .args(["--index", &case.index.to_string(), "--progress", "json"])
+        .args(force.then_some("--force"))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn();

@@ -14,6 +14,7 @@ pub mod recording;
 pub mod run;
 pub mod scene;
 pub mod simulation;
+pub mod study;
 
 pub use run::{Progress, ProgressSink, RunOptions, Summary, run};
 pub use scene::{Scene, SceneError};

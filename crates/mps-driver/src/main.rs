@@ -54,7 +54,35 @@ enum Command {
     Check {
         #[command(flatten)]
         scene: SceneArgs,
+        /// Print one JSON object (particles, steps, memory and time estimates) instead of the text; the
+        /// xtask's Slurm launcher sizes its requests from it.
+        #[arg(long)]
+        json: bool,
     },
+    /// Run case N of a study file (`study.ron`, written by `cargo xtask sweep` and `cargo xtask
+    /// convergence`) into the case's folder. A case that finished is left alone (unless --force); one
+    /// whose folder holds a checkpoint of the same scene (a killed or preempted run) continues from it.
+    Study {
+        /// The study file.
+        file: PathBuf,
+        /// Case number, from 0; default: the environment's SLURM_ARRAY_TASK_ID (a Slurm job array).
+        #[arg(long)]
+        index: Option<usize>,
+        /// Run the case from the start even if it finished or left a checkpoint.
+        #[arg(long)]
+        force: bool,
+        /// Progress display on stderr (as for `run`).
+        #[arg(long, value_enum)]
+        progress: Option<ProgressMode>,
+    },
+}
+
+/// The scene arguments of a study case, parsed as `mps-driver run` would.
+#[derive(Parser)]
+#[command(name = "mps-driver run", no_binary_name = true)]
+struct CaseArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
 }
 
 /// How progress is shown.
@@ -166,6 +194,98 @@ impl SceneArgs {
     }
 }
 
+/// Throughput measured on the reference 2-core machine (docs/performance.md): about 2.6e5 particle-steps
+/// per second at 26k particles with the multigrid-preconditioned solve (2.2e5 to 2.9e5 from 7k to 82k).
+const PARTICLE_STEPS_PER_SECOND: f64 = 2.5e5;
+
+/// What `check` predicts for a run.
+struct Estimate {
+    steps: u64,
+    /// Peak resident memory: about 1.6 kB a particle over a 10 MB base (measured 21, 42 and 133 MB at 7k,
+    /// 26k and 82k particles, docs/performance.md).
+    memory_mb: f64,
+    /// Wall time on 2 cores.
+    seconds: f64,
+}
+
+impl Estimate {
+    fn of(scene: &Scene, particles: usize) -> Self {
+        let steps = (scene.time.end / scene.time.dt).round().max(0.0) as u64;
+        Self {
+            steps,
+            memory_mb: 10.0 + 1.6e-3 * particles as f64,
+            seconds: particles as f64 * steps as f64 / PARTICLE_STEPS_PER_SECOND,
+        }
+    }
+}
+
+/// Exits with the run's status: 0 for ok, 130 for interrupted (as a shell does for Ctrl-C), 1 otherwise.
+fn exit_with(status: &str) -> Result<()> {
+    match status {
+        "ok" => Ok(()),
+        "interrupted" => std::process::exit(130),
+        _ => std::process::exit(1),
+    }
+}
+
+/// A Ctrl-C flag: the run finishes its step, flushes every output and writes summary.json with status
+/// "interrupted"; nothing already written is lost.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .context("cannot install the Ctrl-C handler")?;
+    Ok(interrupt)
+}
+
+/// `mps-driver study`: runs, continues or skips case `index` of the study file.
+fn study(file: &std::path::Path, index: Option<usize>, force: bool, mode: ProgressMode) -> Result<()> {
+    use mps_driver::study::{Plan, Study, plan};
+    let study = Study::load(file)?;
+    let index = study.index(index)?;
+    let case = study.case(index, file)?;
+    let dir = Study::case_dir(file, case);
+    let scene = CaseArgs::try_parse_from(&case.args)
+        .map_err(|e| {
+            anyhow::anyhow!("{}: case {index} ({}): bad arguments: {e}", file.display(), case.label)
+        })?
+        .scene
+        .load()
+        .with_context(|| format!("{}: case {index} ({})", file.display(), case.label))?;
+    let options =
+        RunOptions { progress: progress_sink(mode, &case.label), interrupt: Some(interrupt_flag()?) };
+    let summary = match plan(&scene, &dir, force) {
+        Plan::Finished => {
+            println!(
+                "case {index} ({}): already finished in {}; --force runs it again",
+                case.label,
+                dir.display()
+            );
+            return Ok(());
+        }
+        Plan::Resume => {
+            eprintln!(
+                "case {index} ({}): continuing from {}",
+                case.label,
+                dir.join("checkpoint.json").display()
+            );
+            mps_driver::run::resume(&dir, None, &options)?
+        }
+        Plan::Fresh => {
+            run(&scene, &dir, &options).with_context(|| format!("run of {} failed", scene.name))?
+        }
+    };
+    println!(
+        "case {index} ({}): status {}, {} steps, {:.2} s simulated; outputs in {}",
+        case.label,
+        summary.status,
+        summary.steps,
+        summary.simulated_time,
+        dir.display()
+    );
+    exit_with(&summary.status)
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     let command = cli.command.unwrap_or(Command::Run {
@@ -177,6 +297,9 @@ fn main() -> Result<()> {
         end: None,
     });
     match command {
+        Command::Study { file, index, force, progress } => {
+            study(&file, index, force, progress.unwrap_or(ProgressMode::Bar))
+        }
         Command::Run { scene, out, quiet, progress, resume, end } => {
             let mode = if quiet { ProgressMode::None } else { progress.unwrap_or(ProgressMode::Bar) };
             if let Some(dir) = resume {
@@ -184,10 +307,7 @@ fn main() -> Result<()> {
                     scene.scene.is_none(),
                     "--resume takes the scene from DIR/scene.ron: give no SCENE"
                 );
-                let interrupt = Arc::new(AtomicBool::new(false));
-                let flag = interrupt.clone();
-                ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-                    .context("cannot install the Ctrl-C handler")?;
+                let interrupt = interrupt_flag()?;
                 let name = dir.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
                 let summary = mps_driver::run::resume(
                     &dir,
@@ -202,23 +322,12 @@ fn main() -> Result<()> {
                     summary.simulated_time,
                     dir.display()
                 );
-                if summary.status != "ok" {
-                    std::process::exit(if summary.status == "interrupted" { 130 } else { 1 });
-                }
-                return Ok(());
+                return exit_with(&summary.status);
             }
             let scene = scene.load()?;
             let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
-            // Ctrl-C finishes the current step, flushes every output and writes summary.json with status
-            // "interrupted"; nothing already written is lost.
-            let interrupt = Arc::new(AtomicBool::new(false));
-            {
-                let flag = interrupt.clone();
-                ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-                    .context("cannot install the Ctrl-C handler")?;
-            }
             let options =
-                RunOptions { progress: progress_sink(mode, &scene.name), interrupt: Some(interrupt) };
+                RunOptions { progress: progress_sink(mode, &scene.name), interrupt: Some(interrupt_flag()?) };
             let summary =
                 run(&scene, &out, &options).with_context(|| format!("run of {} failed", scene.name))?;
             println!(
@@ -249,13 +358,7 @@ fn main() -> Result<()> {
                  --set output.frames_every=N)",
                 out.display()
             );
-            if summary.status == "interrupted" {
-                std::process::exit(130);
-            }
-            if summary.status != "ok" {
-                std::process::exit(1);
-            }
-            Ok(())
+            exit_with(&summary.status)
         }
         Command::Analyse { dir } => {
             let scene = Scene::load(&dir.join("scene.ron"))?;
@@ -275,11 +378,25 @@ fn main() -> Result<()> {
             println!("{text}");
             Ok(())
         }
-        Command::Check { scene } => {
+        Command::Check { scene, json } => {
             let scene = scene.load()?;
             let prepared = mps_driver::run::prepare(&scene)?;
             let c = prepared.counts;
             let l0 = scene.spacing;
+            let estimate = Estimate::of(&scene, c.total);
+            if json {
+                let value = serde_json::json!({
+                    "scene": scene.name,
+                    "particles": {"fluid": c.fluid, "wall": c.wall, "dummy": c.dummy, "total": c.total},
+                    "dt": scene.time.dt,
+                    "end": scene.time.end,
+                    "steps": estimate.steps,
+                    "memory_mb_estimate": estimate.memory_mb,
+                    "seconds_estimate": estimate.seconds,
+                });
+                println!("{value}");
+                return Ok(());
+            }
             println!("scene {}: OK", scene.name);
             println!("particles: {} fluid, {} wall, {} dummy ({} total)", c.fluid, c.wall, c.dummy, c.total);
             println!(
@@ -310,15 +427,11 @@ fn main() -> Result<()> {
                     r.warm_up.duration
                 );
             }
-            let memory = c.total as f64 * 1.2e3;
-            println!("memory estimate: {:.0} MB", memory / 1e6);
-            // Throughput measured on the reference 2-core machine (docs/performance.md): about 2e5
-            // particle-steps per second for 7k-26k particles with the multigrid-preconditioned solve.
-            let steps = (scene.time.end / scene.time.dt).round();
-            let seconds = c.total as f64 * steps / 2.0e5;
+            println!("memory estimate: {:.0} MB", estimate.memory_mb);
             println!(
-                "time estimate: {:.0} min at 2e5 particle-steps/s (2 cores; see docs/performance.md)",
-                seconds / 60.0
+                "time estimate: {:.0} min at {PARTICLE_STEPS_PER_SECOND:.1e} particle-steps/s (2 cores; see \
+                 docs/performance.md)",
+                estimate.seconds / 60.0
             );
             let outputs = if scene.output.recording { "recording.mcap, " } else { "" };
             println!(

@@ -1,0 +1,252 @@
+//! Studies: a list of driver runs that belong together (a Strouhal-Reynolds sweep, a convergence study),
+//! written by the xtask as `study.ron` in the study's results folder and read back by every launcher.
+//!
+//! Why a file: the same study must run on this machine (a pool of processes), as a Slurm job array (one
+//! task per case, `SLURM_ARRAY_TASK_ID` picks the case) and over MPI ranks, and be resumable by any of
+//! them. Each launcher only needs "run case N of this file" ([`run_case`], `mps-driver study FILE --index
+//! N`); the collect step needs only the file and the case folders' `summary.json`.
+//!
+//! Format (RON, every field required):
+//! ```ron
+//! (
+//!     kind: Sweep(geometry: "Paper", resolution: 20.0, end: 33.0, reynolds: [50.0, 100.0]),
+//!     cases: [
+//!         (label: "Re 50", dir: "re50", args: ["--reynolds", "50", "--resolution", "20"]),
+//!         (label: "Re 100", dir: "re100", args: ["--reynolds", "100", "--resolution", "20"]),
+//!     ],
+//! )
+//! ```
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Name of the study file in a study's results folder.
+pub const STUDY_FILE: &str = "study.ron";
+
+/// Errors of reading, writing or indexing a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// RON syntax or type error, with line and column.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// Path.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// No case index was given and `SLURM_ARRAY_TASK_ID` is not set (or not a number).
+    #[error(
+        "no case index: give --index N (0 to {last}) or run inside a Slurm job array (SLURM_ARRAY_TASK_ID{env})"
+    )]
+    NoIndex {
+        /// Highest valid index.
+        last: usize,
+        /// What the environment held, if anything.
+        env: String,
+    },
+    /// The index is past the last case.
+    #[error("case index {index} is out of range: {path} has {count} cases (0 to {last})", last = count.saturating_sub(1))]
+    Index {
+        /// The index asked for.
+        index: usize,
+        /// Number of cases.
+        count: usize,
+        /// The study file.
+        path: String,
+    },
+}
+
+/// What a study is, for its collect step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum StudyKind {
+    /// `cargo xtask sweep`: the cylinder at each Reynolds number (one case each, in this order).
+    Sweep {
+        /// Tunnel geometry (`Paper` or `Open`).
+        geometry: String,
+        /// D/dp.
+        resolution: f64,
+        /// Simulated time per case (s).
+        end: f64,
+        /// Reynolds number of each case.
+        reynolds: Vec<f64>,
+    },
+    /// `cargo xtask convergence`; the case list follows from the preset.
+    Convergence {
+        /// The quick preset.
+        quick: bool,
+    },
+}
+
+/// One run of a study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyCase {
+    /// Short name for progress and reports, e.g. `Re 100`.
+    pub label: String,
+    /// Output folder, relative to the folder that holds the study file.
+    pub dir: String,
+    /// Arguments of `mps-driver run` (scene file, `--set`, `--reynolds`, `--resolution`), without `--out`.
+    pub args: Vec<String>,
+}
+
+/// A study file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// What the study is.
+    pub kind: StudyKind,
+    /// The runs, in index order.
+    pub cases: Vec<StudyCase>,
+}
+
+impl Study {
+    /// Reads a study file.
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| StudyError::Io { path: path.display().to_string(), source })?;
+        ron::from_str(&text).map_err(|e| StudyError::Parse {
+            path: path.display().to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+    }
+
+    /// Writes the study file atomically (a temporary file, then a rename), so that a task starting while
+    /// it is rewritten never reads half a file.
+    pub fn save(&self, path: &Path) -> Result<(), StudyError> {
+        let text = ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("a study always serialises");
+        let tmp = path.with_extension("ron.tmp");
+        let io = |source| StudyError::Io { path: path.display().to_string(), source };
+        std::fs::write(&tmp, text + "\n").map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// The case at `index`, with an error naming the valid range.
+    pub fn case(&self, index: usize, path: &Path) -> Result<&StudyCase, StudyError> {
+        self.cases.get(index).ok_or_else(|| StudyError::Index {
+            index,
+            count: self.cases.len(),
+            path: path.display().to_string(),
+        })
+    }
+
+    /// The output folder of `case` for the study file at `path`.
+    pub fn case_dir(path: &Path, case: &StudyCase) -> PathBuf {
+        path.parent().unwrap_or(Path::new(".")).join(&case.dir)
+    }
+
+    /// The case index: `index` if given, else `SLURM_ARRAY_TASK_ID`.
+    pub fn index(&self, index: Option<usize>) -> Result<usize, StudyError> {
+        if let Some(i) = index {
+            return Ok(i);
+        }
+        let env = std::env::var("SLURM_ARRAY_TASK_ID");
+        env.as_deref().ok().and_then(|v| v.trim().parse().ok()).ok_or_else(|| StudyError::NoIndex {
+            last: self.cases.len().saturating_sub(1),
+            env: match env {
+                Ok(v) => format!(" = {v:?}"),
+                Err(_) => " not set".into(),
+            },
+        })
+    }
+}
+
+/// The `status` of a run folder's `summary.json`, if it has one.
+pub fn status_of(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    value["status"].as_str().map(str::to_string)
+}
+
+/// What [`plan`] decided for a case.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Plan {
+    /// The case finished before (its `summary.json` says `ok`): nothing to do.
+    Finished,
+    /// A killed or preempted run of the same scene left a checkpoint: continue from it.
+    Resume,
+    /// Run from the start.
+    Fresh,
+}
+
+/// Decides how to run a case whose scene is `scene` in `dir`: skip it if it finished (unless `force`),
+/// continue it if its folder holds a checkpoint of the same scene (a preempted Slurm task, a killed
+/// local run), else start it afresh.
+pub fn plan(scene: &crate::Scene, dir: &Path, force: bool) -> Plan {
+    if force {
+        return Plan::Fresh;
+    }
+    if status_of(dir).as_deref() == Some("ok") {
+        return Plan::Finished;
+    }
+    let same_scene = crate::Scene::load(&dir.join("scene.ron")).is_ok_and(|s| &s == scene);
+    if same_scene && dir.join("checkpoint.json").exists() { Plan::Resume } else { Plan::Fresh }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study() -> Study {
+        Study {
+            kind: StudyKind::Sweep {
+                geometry: "Paper".into(),
+                resolution: 10.0,
+                end: 2.0,
+                reynolds: vec![100.0, 1000.0],
+            },
+            cases: vec![
+                StudyCase {
+                    label: "Re 100".into(),
+                    dir: "re100".into(),
+                    args: vec!["--reynolds".into(), "100".into()],
+                },
+                StudyCase { label: "Re 1000".into(), dir: "re1000".into(), args: vec![] },
+            ],
+        }
+    }
+
+    #[test]
+    fn round_trips_and_resolves_case_folders() {
+        let dir = std::env::temp_dir().join(format!("mps-study-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(STUDY_FILE);
+        study().save(&path).unwrap();
+        let back = Study::load(&path).unwrap();
+        assert_eq!(back, study());
+        assert_eq!(Study::case_dir(&path, back.case(1, &path).unwrap()), dir.join("re1000"));
+        let err = back.case(2, &path).unwrap_err().to_string();
+        assert!(err.contains("case index 2 is out of range") && err.contains("2 cases (0 to 1)"), "{err}");
+        assert_eq!(back.index(Some(1)).unwrap(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn parse_errors_name_line_and_column() {
+        let dir = std::env::temp_dir().join(format!("mps-study-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(STUDY_FILE);
+        std::fs::write(
+            &path,
+            "(\n    kind: Convergence(quick: true),\n    cases: [(label: \"a\", dir: 3, args: [])],\n)\n",
+        )
+        .unwrap();
+        let err = Study::load(&path).unwrap_err().to_string();
+        assert!(err.contains(&format!("{}:3:", path.display())), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
