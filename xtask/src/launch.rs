@@ -182,6 +182,7 @@ fn slurm_scripts(
     let kind = match &study.kind {
         StudyKind::Sweep { .. } => "sweep",
         StudyKind::Convergence { .. } => "convergence",
+        StudyKind::Stability { .. } => "stability",
     };
     let mut header = String::new();
     if let Some(p) = &slurm.partition {

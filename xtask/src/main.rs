@@ -29,6 +29,7 @@ mod mpi_launch;
 mod plot;
 mod render;
 mod runner;
+mod stability;
 
 use runner::{RunCase, read_summary};
 
@@ -49,6 +50,9 @@ enum Task {
     /// The speed-accuracy study: resolution (the paper's Tables 1-2), time step, solver tolerance and
     /// boundary construction, with the error against wall time.
     Convergence(convergence::ConvergenceArgs),
+    /// Numerical stability at the extremes (Re 50 and 1e5 in both tunnels, the invariants checked at every
+    /// step) and the cost of each stabilising model in accuracy and speed at Re 100.
+    Stability(stability::StabilityArgs),
     /// Gather a study folder's case results (`study.ron` and every case's `summary.json`) into its tables
     /// and plots; missing and failed cases are named. Used by the Slurm collect job; works on any copy of
     /// the results folder.
@@ -110,6 +114,7 @@ fn main() -> Result<()> {
         Task::Sweep(args) => sweep(args),
         Task::Render(args) => render::render(args),
         Task::Convergence(args) => convergence::convergence(args),
+        Task::Stability(args) => stability::stability(args),
         Task::Collect { dir } => collect_study(&dir),
     }
 }
@@ -134,6 +139,12 @@ fn collect_study(dir: &Path) -> Result<()> {
             collect(&cases, dir)
         }
         mps_driver::study::StudyKind::Convergence { quick } => convergence::collect(dir, quick),
+        mps_driver::study::StudyKind::Stability { models_end, extremes_end, analysis_start, resolutions } => {
+            stability::collect(
+                dir,
+                &stability::Preset { models_end, extremes_end, analysis_start, resolutions },
+            )
+        }
     }
 }
 

@@ -87,6 +87,17 @@ pub enum StudyKind {
         /// The quick preset.
         quick: bool,
     },
+    /// `cargo xtask stability`; the case list follows from these settings.
+    Stability {
+        /// Simulated time of the stabilising-model runs (s).
+        models_end: f64,
+        /// Simulated time of the extreme-Reynolds runs (s).
+        extremes_end: f64,
+        /// Start of the force analysis (s), if not the scene's default.
+        analysis_start: Option<f64>,
+        /// Resolutions D/dp of the extreme runs.
+        resolutions: Vec<f64>,
+    },
 }
 
 /// One run of a study.

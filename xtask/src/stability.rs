@@ -1,0 +1,391 @@
+//! `cargo xtask stability`: numerical stability at the extremes and what each stabilising model costs.
+//!
+//! Two groups of cylinder runs, written as one `study.ron` (so they run on any launcher):
+//! - **models**: the paper tunnel at Re = 100, D/dp = 10, once with the product defaults and once with each
+//!   stabilising model switched on (or the collision safety net off), so that each model's price in
+//!   accuracy (St, Cd against the default run) and in speed (steps per second) is measured;
+//! - **extremes**: Re = 50 (nu = 0.06, viscosity-limited) and Re = 100,000 (nu = 3e-5, nearly inviscid) in
+//!   both tunnels at the chosen resolutions, for the sweep's duration or (`--long`) hundreds of shedding
+//!   cycles.
+//!
+//! Every run is checked against the invariants over its whole `series.csv`, not only at the end: status
+//! ok (no NaN, no runaway speed, no collapsed density: the driver stops on those), no fluid particle lost,
+//! none inside the body, the mean number density within [`DENSITY_BAND`] of n0 at every step, and the
+//! kinetic energy below [`ENERGY_BOUND`] times that of the uniform stream at every step. Writes
+//! `stability.csv` and `stability.md`.
+
+use crate::runner::{RunCase, read_summary};
+use anyhow::{Context, Result};
+use serde_json::Value;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Largest allowed deviation of the mean number density from n0 at any step. A disordered arrangement
+/// raises the mean (the weight function is convex): 3.7 % and 4.3 % were measured after 8 s in the small
+/// tunnel at Re 50 and 1e5 (tests/verification.rs); a collapse or clustering goes far beyond.
+pub const DENSITY_BAND: f64 = 0.06;
+/// Largest allowed kinetic energy over that of the uniform stream (the wake slows the flow; the
+/// accelerated flow round the body and the conditioner keep the total near 1).
+pub const ENERGY_BOUND: f64 = 2.0;
+const DIAMETER: f64 = 1.0;
+const VELOCITY: f64 = 3.0;
+const DENSITY: f64 = 1000.0;
+
+#[derive(clap::Args)]
+pub struct StabilityArgs {
+    /// Smoke preset: 12 s runs (analysis from 5 s), D/dp 10 only.
+    #[arg(long)]
+    quick: bool,
+    /// Long extreme runs: 400 s simulated (about 230 shedding cycles at St 0.19) instead of the sweep's
+    /// 33 s.
+    #[arg(long)]
+    long: bool,
+    /// Resolutions D/dp of the extreme runs (default 10; the issue's full matrix is 10,20,40).
+    #[arg(long, num_args = 1.., value_delimiter = ',')]
+    resolutions: Vec<f64>,
+    #[command(flatten)]
+    batch: crate::runner::BatchArgs,
+    #[command(flatten)]
+    slurm: crate::launch::SlurmArgs,
+    /// Results folder (default results/stability, or results/stability-quick).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// The settings that fix the case list (stored in study.ron, so that collect can rebuild it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Preset {
+    pub models_end: f64,
+    pub extremes_end: f64,
+    pub analysis_start: Option<f64>,
+    pub resolutions: Vec<f64>,
+}
+
+/// One run and what it is.
+pub struct StabilityCase {
+    pub run: RunCase,
+    /// `models` or `extremes`.
+    pub group: &'static str,
+    pub setting: String,
+    /// D/dp, for the uniform-stream energy.
+    pub resolution: f64,
+}
+
+/// The stabilising-model variants: label, description and overrides.
+const MODELS: [(&str, &str, &[&str]); 8] = [
+    ("default", "product defaults: Density source 0.075, collision on, no shifting", &[]),
+    ("shifting", "Xu shifting 0.04 with the velocity correction", &["shifting=Some(())"]),
+    (
+        "corrected gradient",
+        "corrective matrix on the pressure gradient",
+        &["pressure.corrected_gradient=true"],
+    ),
+    ("mixed source", "divergence source + 5 % density source", &["pressure.source=Mixed(relaxation: 0.05)"]),
+    ("corrected Laplacian", "corrected viscous Laplacian", &["corrected_laplacian=true"]),
+    ("no collision", "collision safety net off", &["collision=None"]),
+    ("adaptive dt", "Courant 0.2 / diffusion 0.1 adaptive step", &["time.adaptive=Some(())"]),
+    (
+        "Taylor-Green set",
+        "shifting 1.0 + corrected gradient + mixed source + Difference gradient",
+        &[
+            "shifting=Some((coefficient: 1.0))",
+            "pressure.corrected_gradient=true",
+            "pressure.source=Mixed(relaxation: 0.05)",
+            "pressure.gradient=Difference",
+        ],
+    ),
+];
+
+fn slug(s: &str) -> String {
+    s.to_lowercase().replace(' ', "-")
+}
+
+pub fn cases(preset: &Preset, out: &Path) -> Vec<StabilityCase> {
+    let common = |tunnel: &str, re: f64, d: f64, end: f64| -> Vec<String> {
+        let mut a = vec![
+            "--reynolds".to_string(),
+            re.to_string(),
+            "--resolution".into(),
+            d.to_string(),
+            "--set".into(),
+            format!("setup.tunnel={tunnel}"),
+            "--set".into(),
+            format!("time.end={end}"),
+            "--set".into(),
+            "output.recording=false".into(),
+        ];
+        if let Some(s) = preset.analysis_start {
+            a.extend(["--set".into(), format!("setup.analysis_start={s}")]);
+        }
+        a
+    };
+    let mut list = Vec::new();
+    for (label, setting, overrides) in MODELS {
+        let mut args = common("Paper", 100.0, 10.0, preset.models_end);
+        for o in overrides {
+            args.extend(["--set".to_string(), o.to_string()]);
+        }
+        list.push(StabilityCase {
+            run: RunCase { label: label.to_string(), dir: out.join(format!("model-{}", slug(label))), args },
+            group: "models",
+            setting: setting.to_string(),
+            resolution: 10.0,
+        });
+    }
+    for tunnel in ["Paper", "Open"] {
+        for &d in &preset.resolutions {
+            for re in [50.0, 100000.0] {
+                let label = format!("{} d{d} Re {re}", tunnel.to_lowercase());
+                list.push(StabilityCase {
+                    run: RunCase {
+                        label: label.clone(),
+                        dir: out.join(format!("{}-d{d}-re{re}", tunnel.to_lowercase())),
+                        args: common(tunnel, re, d, preset.extremes_end),
+                    },
+                    group: "extremes",
+                    setting: format!("{tunnel} tunnel, D/dp {d}, Re {re}, {} s", preset.extremes_end),
+                    resolution: d,
+                });
+            }
+        }
+    }
+    list
+}
+
+pub fn stability(args: StabilityArgs) -> Result<()> {
+    let root = crate::workspace_root();
+    let out = args.out.clone().unwrap_or_else(|| {
+        root.join(if args.quick { "results/stability-quick" } else { "results/stability" })
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let resolutions = if args.resolutions.is_empty() { vec![10.0] } else { args.resolutions.clone() };
+    let preset = if args.quick {
+        Preset { models_end: 12.0, extremes_end: 12.0, analysis_start: Some(5.0), resolutions: vec![10.0] }
+    } else {
+        Preset {
+            models_end: 25.0,
+            extremes_end: if args.long { 400.0 } else { 33.0 },
+            analysis_start: None,
+            resolutions,
+        }
+    };
+    let study = cases(&preset, &out);
+    let driver = crate::runner::build_driver(&root)?;
+    let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
+    let kind = mps_driver::study::StudyKind::Stability {
+        models_end: preset.models_end,
+        extremes_end: preset.extremes_end,
+        analysis_start: preset.analysis_start,
+        resolutions: preset.resolutions.clone(),
+    };
+    let study_path = crate::launch::write_study(&out, kind, &runs)?;
+    match crate::launch::launch(&driver, &study_path, &args.batch, &args.slurm, "stability")? {
+        crate::launch::Launched::Collect(wall) => {
+            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
+            collect(&out, &preset)
+        }
+        crate::launch::Launched::Elsewhere => Ok(()),
+    }
+}
+
+/// The invariants of one run over its whole series.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Invariants {
+    pub density_min: f64,
+    pub density_max: f64,
+    pub energy_max_ratio: f64,
+    pub lost: i64,
+    pub inside_body: u64,
+    /// Empty when every invariant held; else what failed.
+    pub failures: Vec<String>,
+}
+
+/// Checks a run's summary and `series.csv` text against the invariants.
+pub fn invariants(summary: &Value, series: &str, resolution: f64) -> Invariants {
+    let mut inv =
+        Invariants { density_min: f64::INFINITY, density_max: f64::NEG_INFINITY, ..Default::default() };
+    let status = summary["status"].as_str().unwrap_or("?");
+    if status != "ok" {
+        inv.failures.push(format!("status {status}"));
+    }
+    let fluid = summary["particles"]["fluid"].as_i64().unwrap_or(0);
+    let m = &summary["metrics"];
+    inv.lost = fluid - m["fluid_particles_final"].as_i64().unwrap_or(0);
+    inv.inside_body = m["fluid_inside_body"].as_u64().unwrap_or(u64::MAX);
+    if inv.lost != 0 {
+        inv.failures.push(format!("{} fluid particles lost", inv.lost));
+    }
+    if inv.inside_body != 0 {
+        inv.failures.push(format!("{} fluid particles inside the body", inv.inside_body));
+    }
+    let spacing = DIAMETER / resolution;
+    let uniform = 0.5 * DENSITY * spacing * spacing * fluid as f64 * VELOCITY * VELOCITY;
+    let mut lines = series.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(ke), Some(nd)) = (column("kinetic_energy"), column("mean_density_ratio")) else {
+        inv.failures.push("series.csv lacks kinetic_energy or mean_density_ratio".into());
+        return inv;
+    };
+    let mut rows = 0;
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        let value = |k: usize| fields.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let (e, n) = (value(ke), value(nd));
+        inv.density_min = inv.density_min.min(n);
+        inv.density_max = inv.density_max.max(n);
+        inv.energy_max_ratio = inv.energy_max_ratio.max(e / uniform);
+        if !e.is_finite() || !n.is_finite() {
+            inv.failures.push(format!("non-finite energy or density at row {}", rows + 1));
+            break;
+        }
+        rows += 1;
+    }
+    if rows == 0 {
+        inv.failures.push("series.csv is empty".into());
+    } else {
+        let off = (inv.density_max - 1.0).abs().max((inv.density_min - 1.0).abs());
+        if off > DENSITY_BAND {
+            inv.failures.push(format!(
+                "mean number density {:.3}-{:.3} leaves 1 +- {DENSITY_BAND}",
+                inv.density_min, inv.density_max
+            ));
+        }
+        if inv.energy_max_ratio > ENERGY_BOUND {
+            inv.failures.push(format!(
+                "kinetic energy {:.2} x the uniform stream's (bound {ENERGY_BOUND})",
+                inv.energy_max_ratio
+            ));
+        }
+    }
+    inv
+}
+
+/// Tables of the study in `out` from its cases' `summary.json` and `series.csv`.
+pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
+    let study = cases(preset, out);
+    let default = read_summary(&study[0].run.dir);
+    let metric = |s: &Option<Value>, k: &str| s.as_ref().and_then(|s| s["metrics"][k].as_f64());
+    let (st0, cd0) = (metric(&default, "strouhal"), metric(&default, "cd_mean"));
+    let mut csv = String::from(
+        "group,case,setting,particles,steps,wall_seconds,steps_per_second,strouhal,cd_mean,cl_rms,strouhal_change,cd_change,density_min,density_max,energy_max_ratio,lost,inside_body,verdict\n",
+    );
+    let mut md = format!(
+        "Invariants over every step: status ok, no fluid particle lost or inside the body, mean number \
+         density within 1 +- {DENSITY_BAND}, kinetic energy below {ENERGY_BOUND} x the uniform stream's. \
+         Changes are relative to the `default` model run.\n\n| group | case | setting | particles | steps | wall s | steps/s | St | Cd | Cl rms | St change | Cd change | n/n0 min-max | KE / uniform max | verdict |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n"
+    );
+    let mut problems = Vec::new();
+    for c in &study {
+        let summary = read_summary(&c.run.dir);
+        let Some(s) = &summary else {
+            problems.push(format!("{}: missing summary.json in {}", c.run.label, c.run.dir.display()));
+            continue;
+        };
+        let series = std::fs::read_to_string(c.run.dir.join("series.csv")).unwrap_or_default();
+        let inv = invariants(s, &series, c.resolution);
+        let num = |v: Option<f64>, d: usize| v.map_or(String::new(), |x| format!("{x:.d$}"));
+        let change = |v: Option<f64>, r: Option<f64>| match (v, r) {
+            (Some(v), Some(r)) if c.group == "models" && r != 0.0 => format!("{:+.1} %", 100.0 * (v - r) / r),
+            _ => String::new(),
+        };
+        let steps = s["steps"].as_f64().unwrap_or(0.0);
+        let wall = s["wall_seconds"].as_f64().unwrap_or(0.0);
+        let verdict = if inv.failures.is_empty() { "ok".to_string() } else { inv.failures.join("; ") };
+        if !inv.failures.is_empty() {
+            problems.push(format!("{}: {verdict}", c.run.label));
+        }
+        let (st, cd) = (metric(&summary, "strouhal"), metric(&summary, "cd_mean"));
+        let fields = [
+            c.group.to_string(),
+            c.run.label.clone(),
+            c.setting.replace(',', ";"),
+            s["particles"]["total"].to_string(),
+            format!("{steps:.0}"),
+            format!("{wall:.0}"),
+            num((wall > 0.0).then(|| steps / wall), 1),
+            num(st, 4),
+            num(cd, 3),
+            num(metric(&summary, "cl_rms"), 3),
+            change(st, st0),
+            change(cd, cd0),
+            format!("{:.4}-{:.4}", inv.density_min, inv.density_max),
+            format!("{:.3}", inv.energy_max_ratio),
+            verdict.replace(',', ";"),
+        ];
+        let csv_fields: Vec<String> = fields[..12]
+            .iter()
+            .cloned()
+            .chain([
+                format!("{:.5}", inv.density_min),
+                format!("{:.5}", inv.density_max),
+                format!("{:.4}", inv.energy_max_ratio),
+                inv.lost.to_string(),
+                inv.inside_body.to_string(),
+                fields[14].clone(),
+            ])
+            .collect();
+        let _ = writeln!(csv, "{}", csv_fields.join(","));
+        let _ = writeln!(md, "| {} |", fields.join(" | "));
+    }
+    std::fs::write(out.join("stability.csv"), csv)?;
+    std::fs::write(out.join("stability.md"), md)?;
+    eprintln!("stability: wrote stability.csv and stability.md in {}", out.display());
+    for p in &problems {
+        eprintln!("stability: {p}");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(status: &str, fluid: i64, final_fluid: i64, inside: u64) -> Value {
+        serde_json::json!({
+            "status": status, "particles": {"fluid": fluid, "total": fluid + 100}, "steps": 100,
+            "wall_seconds": 10.0,
+            "metrics": {"fluid_particles_final": final_fluid, "fluid_inside_body": inside,
+                        "strouhal": 0.19, "cd_mean": 1.5, "cl_rms": 0.3}
+        })
+    }
+
+    /// The uniform stream's energy at D/dp 10 for 1000 fluid particles: 0.5 rho l0^2 N U^2 = 45,000 J/m.
+    #[test]
+    fn invariants_flag_each_violation_over_the_whole_series() {
+        let header = "step,time,kinetic_energy,mean_density_ratio,pressure_iterations";
+        let good = format!("{header}\n1,0.004,40000,1.001,10\n2,0.008,50000,1.030,11\n");
+        let inv = invariants(&summary("ok", 1000, 1000, 0), &good, 10.0);
+        assert!(inv.failures.is_empty(), "{:?}", inv.failures);
+        assert_eq!((inv.density_min, inv.density_max), (1.001, 1.030));
+        assert!((inv.energy_max_ratio - 50000.0 / 45000.0).abs() < 1e-12);
+        // A density excursion in the middle of the run, an energy burst, a lost particle, one in the body,
+        // and a failed status: each named.
+        let bad = format!("{header}\n1,0.004,40000,1.001,10\n2,0.008,95000,1.070,11\n3,0.012,40000,1.0,9\n");
+        let inv = invariants(&summary("error: blow-up", 1000, 999, 2), &bad, 10.0);
+        let text = inv.failures.join("; ");
+        for needle in
+            ["status error", "1 fluid particles lost", "2 fluid particles inside", "1.070", "2.11 x"]
+        {
+            assert!(text.contains(needle), "{needle} not in {text}");
+        }
+        let nan = format!("{header}\n1,0.004,NaN,1.0,10\n");
+        assert!(invariants(&summary("ok", 1000, 1000, 0), &nan, 10.0).failures[0].contains("non-finite"));
+    }
+
+    #[test]
+    fn the_case_list_has_every_model_and_both_ends_in_both_tunnels() {
+        let preset = Preset {
+            models_end: 25.0,
+            extremes_end: 33.0,
+            analysis_start: None,
+            resolutions: vec![10.0, 20.0],
+        };
+        let list = cases(&preset, Path::new("/r"));
+        assert_eq!(list.len(), MODELS.len() + 2 * 2 * 2);
+        assert_eq!(list[0].run.label, "default");
+        assert!(list.iter().any(|c| c.run.dir == Path::new("/r/open-d20-re100000")));
+        let dirs: std::collections::HashSet<_> = list.iter().map(|c| c.run.dir.clone()).collect();
+        assert_eq!(dirs.len(), list.len(), "case folders must differ");
+    }
+}
