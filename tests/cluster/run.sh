@@ -131,7 +131,7 @@ grep -q "rank 0 ran 1 cases, 0 failed" "$SCRATCH/mpi.log"
 grep -q "rank 1 ran 1 cases, 0 failed" "$SCRATCH/mpi.log"
 
 # Every column but wall_seconds (the 9th).
-table() { cut -d, -f1-8,10 "$1/sweep.csv"; }
+table() { cut -d, -f1-8,10- "$1/sweep.csv"; }
 [ "$(table "$SCRATCH/local" | wc -l)" -eq 3 ] || { echo "local table lacks cases" >&2; cat "$SCRATCH/local/sweep.csv"; exit 1; }
 grep -q ",ok$" "$SCRATCH/local/sweep.csv"
 diff <(table "$SCRATCH/local") <(table "$SCRATCH/slurm") || { echo "Slurm table differs" >&2; exit 1; }

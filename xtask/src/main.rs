@@ -123,7 +123,7 @@ fn main() -> Result<()> {
 fn collect_study(dir: &Path) -> Result<()> {
     let study = mps_driver::study::Study::load(&dir.join(mps_driver::study::STUDY_FILE))?;
     match study.kind {
-        mps_driver::study::StudyKind::Sweep { reynolds, .. } => {
+        mps_driver::study::StudyKind::Sweep { reynolds, resolution, .. } => {
             anyhow::ensure!(
                 reynolds.len() == study.cases.len(),
                 "{}: {} Reynolds numbers for {} cases",
@@ -136,7 +136,7 @@ fn collect_study(dir: &Path) -> Result<()> {
                 .zip(&study.cases)
                 .map(|(&re, c)| Case { reynolds: re, dir: dir.join(&c.dir) })
                 .collect();
-            collect(&cases, dir)
+            collect(&cases, dir, resolution)
         }
         mps_driver::study::StudyKind::Convergence { quick } => convergence::collect(dir, quick),
         mps_driver::study::StudyKind::Stability { models_end, extremes_end, analysis_start, resolutions } => {
@@ -214,7 +214,7 @@ fn sweep(args: SweepArgs) -> Result<()> {
     match launch::launch(&driver, &study, &args.batch, &args.slurm, "sweep")? {
         launch::Launched::Collect(wall) => {
             std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
-            collect(&cases, &out)
+            collect(&cases, &out, resolution)
         }
         launch::Launched::Elsewhere => Ok(()),
     }
@@ -225,13 +225,15 @@ fn format_re(re: f64) -> String {
 }
 
 /// Gathers every case's `summary.json` into `sweep.csv` and `sweep.md`; missing or failed cases are listed
-/// by name.
-fn collect(cases: &[Case], out: &Path) -> Result<()> {
+/// by name. Each case is also checked against the stability invariants over its whole `series.csv`
+/// ([`stability::invariants`]; `resolution` is D/dp, for the uniform stream's energy), and the number of
+/// shedding cycles in its analysis window is shown, so a case too short for 10 cycles is visible.
+fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
     let mut csv = String::from(
-        "reynolds,nu,strouhal,cd_mean,cl_rms,cl_amplitude,particles,steps,wall_seconds,status\n",
+        "reynolds,nu,strouhal,cd_mean,cl_rms,cl_amplitude,particles,steps,wall_seconds,status,shedding_cycles,invariants\n",
     );
     let mut md = String::from(
-        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status | cycles | invariants |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut problems = Vec::new();
     for case in cases {
@@ -262,6 +264,12 @@ fn collect(cases: &[Case], out: &Path) -> Result<()> {
             s["steps"].to_string(),
             num(&s["wall_seconds"]),
             status.replace(',', ";"),
+            m["shedding_cycles"].as_f64().map_or(String::new(), |c| format!("{c:.1}")),
+            {
+                let series = std::fs::read_to_string(case.dir.join("series.csv")).unwrap_or_default();
+                let inv = stability::invariants(&s, &series, resolution);
+                if inv.failures.is_empty() { "ok".into() } else { inv.failures.join("; ").replace(',', ";") }
+            },
         ];
         let _ = writeln!(csv, "{}", fields.join(","));
         let _ = writeln!(md, "| {} |", fields.join(" | "));
@@ -307,7 +315,7 @@ mod tests {
         let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
         let row = csv.lines().nth(1).expect("one case");
         assert!(row.starts_with("100,3.000e-2,,"), "{row}");
-        assert!(row.ends_with(",ok"), "{row}");
+        assert!(row.ends_with(",ok,,ok"), "status ok, no cycles in 2 s, invariants ok: {row}");
         assert!(out.join("st_vs_re.png").exists());
         let summary = out.join("re100/summary.json");
         let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
@@ -342,13 +350,15 @@ mod tests {
             std::fs::create_dir_all(&case.dir).unwrap();
             std::fs::write(case.dir.join("summary.json"), s.to_string()).unwrap();
         }
-        collect(&cases, &out).unwrap();
+        collect(&cases, &out, 10.0).unwrap();
         let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 3, "header plus the two cases with a summary: {csv}");
         // nu = U D / Re with the default U = 3 m/s, D = 1 m.
         assert!(lines[1].starts_with("100,3.000e-2,0.1880,1.1900,"), "{}", lines[1]);
-        assert!(lines[2].ends_with("error: blow-up at step 7"), "{}", lines[2]);
+        assert!(lines[2].contains(",error: blow-up at step 7,"), "{}", lines[2]);
+        // No series.csv and no invariant metrics in these summaries: the check says so.
+        assert!(lines[1].ends_with("lacks fluid_particles_final or fluid_inside_body; series.csv lacks kinetic_energy or mean_density_ratio"), "{}", lines[1]);
         assert!(std::fs::read_to_string(out.join("sweep.md")).unwrap().contains("| 1000 |"));
         assert!(out.join("st_vs_re.svg").exists() && out.join("st_vs_re.png").exists());
         assert_eq!(runner::status_of(&cases[0].dir).as_deref(), Some("ok"));

@@ -210,13 +210,17 @@ pub fn invariants(summary: &Value, series: &str, resolution: f64) -> Invariants 
     }
     let fluid = summary["particles"]["fluid"].as_i64().unwrap_or(0);
     let m = &summary["metrics"];
-    inv.lost = fluid - m["fluid_particles_final"].as_i64().unwrap_or(0);
-    inv.inside_body = m["fluid_inside_body"].as_u64().unwrap_or(u64::MAX);
-    if inv.lost != 0 {
-        inv.failures.push(format!("{} fluid particles lost", inv.lost));
-    }
-    if inv.inside_body != 0 {
-        inv.failures.push(format!("{} fluid particles inside the body", inv.inside_body));
+    match (m["fluid_particles_final"].as_i64(), m["fluid_inside_body"].as_u64()) {
+        (Some(final_fluid), Some(inside)) => {
+            (inv.lost, inv.inside_body) = (fluid - final_fluid, inside);
+            if inv.lost != 0 {
+                inv.failures.push(format!("{} fluid particles lost", inv.lost));
+            }
+            if inside != 0 {
+                inv.failures.push(format!("{inside} fluid particles inside the body"));
+            }
+        }
+        _ => inv.failures.push("summary.json lacks fluid_particles_final or fluid_inside_body".into()),
     }
     let spacing = DIAMETER / resolution;
     let uniform = 0.5 * DENSITY * spacing * spacing * fluid as f64 * VELOCITY * VELOCITY;
