@@ -288,7 +288,7 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
     });
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let study = cases(args.quick, &out);
-    let driver = runner::build_driver(&root)?;
+    let driver = args.batch.driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
     let kind = mps_driver::study::StudyKind::Convergence { quick: args.quick };
     let study_path = crate::launch::write_study(&out, kind, &runs)?;

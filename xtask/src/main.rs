@@ -99,9 +99,6 @@ struct SweepArgs {
     /// Results folder (default results/sweep/GEOMETRY-dRES).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Use this mps-driver binary instead of building one (`cargo build --release -p mps-driver`).
-    #[arg(long)]
-    driver: Option<PathBuf>,
 }
 
 struct Case {
@@ -173,10 +170,7 @@ fn sweep(args: SweepArgs) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
 
     // One build of the driver, then every case is a process of its own (a crash cannot take the sweep down).
-    let driver = match &args.driver {
-        Some(d) => d.clone(),
-        None => runner::build_driver(&root)?,
-    };
+    let driver = args.batch.driver(&root)?;
     let cases: Vec<Case> = reynolds
         .iter()
         .map(|&re| Case { reynolds: re, dir: out.join(format!("re{}", format_re(re))) })
@@ -306,10 +300,14 @@ mod tests {
             reynolds: vec![100.0],
             end: Some(2.0),
             set: Vec::new(),
-            batch: runner::BatchArgs { jobs: Some(1), force: false, launcher: launch::Launcher::Local },
+            batch: runner::BatchArgs {
+                jobs: Some(1),
+                force: false,
+                launcher: launch::Launcher::Local,
+                driver: Some(driver.clone()),
+            },
             slurm: launch::SlurmArgs::default(),
             out: Some(out.clone()),
-            driver: Some(driver.clone()),
         };
         sweep(args()).unwrap();
         let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();

@@ -27,9 +27,21 @@ pub struct BatchArgs {
     /// (over the ranks of `mpirun`; needs `--features mpi`).
     #[arg(long, value_enum, default_value = "local")]
     pub launcher: crate::launch::Launcher,
+    /// Use this mps-driver binary instead of building one (`cargo build --release -p mps-driver`): e.g. a
+    /// copy that later builds cannot replace while a long study runs.
+    #[arg(long)]
+    pub driver: Option<PathBuf>,
 }
 
 impl BatchArgs {
+    /// The driver binary: `--driver`, else a fresh release build.
+    pub fn driver(&self, root: &Path) -> Result<PathBuf> {
+        match &self.driver {
+            Some(d) => Ok(d.clone()),
+            None => build_driver(root),
+        }
+    }
+
     /// Cases at once: `--jobs`, else the core count.
     pub fn jobs(&self) -> usize {
         self.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1)

@@ -170,7 +170,7 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
         }
     };
     let study = cases(&preset, &out);
-    let driver = crate::runner::build_driver(&root)?;
+    let driver = args.batch.driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
     let kind = mps_driver::study::StudyKind::Stability {
         models_end: preset.models_end,

@@ -1,6 +1,7 @@
 //! Aggregation multigrid preconditioner (unsmoothed aggregation, Galerkin coarse operators, one
-//! symmetric Gauss-Seidel sweep before and after the coarse correction, dense Cholesky on the coarsest
-//! level). Rebuilt from the matrix every step, so it follows the particles without any geometry.
+//! Gauss-Seidel sweep before (forward) and after (backward) the coarse correction, a W-cycle (each coarse
+//! level visited twice: unsmoothed aggregation's V-cycle degrades with depth), dense Cholesky on the
+//! coarsest level). Rebuilt from the matrix every step, so it follows the particles without any geometry.
 //!
 //! Why: the MPS pressure matrix is a weighted graph Laplacian whose condition number grows like
 //! `(L / l0)^2`; Jacobi- or DIC-preconditioned CG then needs hundreds of iterations at 1e4-1e5 particles,
@@ -18,8 +19,11 @@ const STRENGTH: f64 = 0.5;
 const COARSEST: usize = 96;
 /// Scale of the coarse-grid correction. Piecewise-constant prolongation under-corrects smooth errors (its
 /// energy is too high by a factor near 2 per level); scaling the correction is the standard remedy for
-/// unsmoothed aggregation (Braess 1995; Vanek et al.). Tuned by measurement, see docs/performance.md.
-const OVER_CORRECTION: f64 = 1.85;
+/// unsmoothed aggregation (Braess 1995; Vanek et al.). Tuned by measurement with the W-cycle (PCG
+/// iterations a step in the developed wake at 26k particles: 1.5: 13.5, 1.7: 12.1, 2.0: 11.1, 2.3: 11.1,
+/// 2.6: 11.8), see docs/performance.md. Any positive scale keeps the preconditioner symmetric positive
+/// definite: the smoothed error propagation stays below 1.
+const OVER_CORRECTION: f64 = 2.0;
 /// Level cap.
 const MAX_LEVELS: usize = 12;
 /// Levels with at least this many rows are smoothed block-parallel ([`block_gauss_seidel`]); smaller ones
@@ -281,19 +285,19 @@ impl Multigrid {
         }
     }
 
-    /// `z = M^-1 r`: one V-cycle from a zero initial guess.
+    /// `z = M^-1 r`: one W-cycle from a zero initial guess.
     pub(crate) fn apply(&mut self, a: &CsMat<f64>, r: &[f64], z: &mut [f64]) {
         let indptr = a.indptr();
         let indptr = indptr.raw_storage();
         let diagonal = std::mem::take(&mut self.level0_diagonal);
         let l0 = View { indptr, indices: a.indices(), data: a.data(), diagonal: &diagonal };
         self.levels[0].b.copy_from_slice(r);
-        self.cycle(0, l0);
+        self.cycle(0, l0, true);
         z.copy_from_slice(&self.levels[0].x);
         self.level0_diagonal = diagonal;
     }
 
-    fn cycle(&mut self, depth: usize, level0: View<'_>) {
+    fn cycle(&mut self, depth: usize, level0: View<'_>, zero_start: bool) {
         let last = self.levels.len() - 1;
         if depth == last {
             self.solve_coarsest(depth);
@@ -303,7 +307,9 @@ impl Multigrid {
             let (head, tail) = self.levels.split_at_mut(depth + 1);
             let level = &mut head[depth];
             let view = if depth == 0 { level0 } else { View::of(&level.matrix) };
-            level.x.iter_mut().for_each(|v| *v = 0.0);
+            if zero_start {
+                level.x.iter_mut().for_each(|v| *v = 0.0);
+            }
             gauss_seidel(view, &level.blocks, &level.b, &mut level.x, &mut level.snapshot, false);
             residual(view, &level.b, &level.x, &mut level.r);
             let coarse = &mut tail[0];
@@ -312,7 +318,12 @@ impl Multigrid {
                 coarse.b[agg as usize] += level.r[i];
             }
         }
-        self.cycle(depth + 1, level0);
+        // W-cycle: every coarse level below the finest is visited twice (the second visit continues from
+        // the first one's result), unless it is the directly solved coarsest.
+        self.cycle(depth + 1, level0, true);
+        if depth + 1 < last {
+            self.cycle(depth + 1, level0, false);
+        }
         let (head, tail) = self.levels.split_at_mut(depth + 1);
         let level = &mut head[depth];
         let coarse = &tail[0];
@@ -516,7 +527,7 @@ fn gauss_seidel(
 /// parallel; inside a block the sweep is Gauss-Seidel, across blocks it reads the values from before the
 /// sweep (`snapshot`), i.e. Jacobi. Because the blocks do not depend on the thread count and every block
 /// reads only its own fresh values and the snapshot, the result is the same on any number of threads. The
-/// backward sweep is the transpose of the forward one, so the V-cycle stays a symmetric preconditioner;
+/// backward sweep is the transpose of the forward one, so the cycle stays a symmetric preconditioner;
 /// for the weakly diagonally dominant pressure matrix the block smoother converges (its splitting
 /// `D - |off-block part|` is non-negative).
 fn block_gauss_seidel(a: &BlockSplit, b: &[f64], x: &mut [f64], snapshot: &mut Vec<f64>, backward: bool) {

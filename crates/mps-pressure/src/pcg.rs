@@ -13,9 +13,9 @@ pub enum Preconditioner {
     None,
     /// Diagonal scaling. Robust and fully parallel.
     Jacobi,
-    /// Aggregation multigrid V-cycle (unsmoothed aggregation, symmetric Gauss-Seidel smoothing, dense
+    /// Aggregation multigrid W-cycle (unsmoothed aggregation, symmetric Gauss-Seidel smoothing, dense
     /// coarsest solve), rebuilt every step from the matrix: iteration counts nearly independent of the
-    /// particle count. The default: 16 iterations a step against 140 (DIC) and 290 (Jacobi) at 26k
+    /// particle count. The default: 11 iterations a step against 140 (DIC) and 290 (Jacobi) at 26k
     /// particles in the cylinder tunnel.
     #[default]
     Multigrid,
