@@ -1,14 +1,18 @@
 //! Benchmarks of the MPS time step and its kernels on a periodic channel (periodic in x, free-slip walls
-//! top and bottom), at about 26,000 and about 100,000 particles.
+//! top and bottom), at about 7,000, 26,000 and 100,000 particles (and 400,000 on request), one bench per
+//! phase of the step: `neighbours/rebuild`, `operators/velocity_laplacian` (explicit),
+//! `pressure/assemble`, `pressure/solve/*` (with `spmv` as the floor), `operators/pressure_gradient`
+//! (correction), and `step/full`.
 //!
-//! Run with `cargo bench -p mps-driver --bench step` (about 5 minutes on 2 cores). Before its criterion
+//! Run with `cargo bench -p mps-driver --bench step` (about 6 minutes on 2 cores). Before its criterion
 //! benches, each size prints (on stderr) a per-phase breakdown of full steps from `Simulation::timings`,
 //! with PCG iterations per step and particle-steps per second: 50 steps with DIC and with Jacobi at 26k,
 //! 10 steps with DIC only at 100k. The solve benches print their iteration counts once per configuration.
 //! See `docs/performance.md` for the measured figures.
 //!
 //! Environment:
-//! - `MPS_BENCH_SIZES=26k` (comma-separated) runs only the named sizes (default: all);
+//! - `MPS_BENCH_SIZES=26k` (comma-separated) runs only the named sizes (default: 7k, 26k and 100k;
+//!   `400k` only when named: its breakdown is 5 steps and only the multigrid solve is benched);
 //! - `MPS_BENCH_FULL_BREAKDOWN=1` makes every breakdown 50 steps with both preconditioners (adds about
 //!   6 minutes at 100k).
 
@@ -49,11 +53,50 @@ struct Size {
     /// Steps of the per-phase breakdown, and whether it also runs with Jacobi, unless
     /// `MPS_BENCH_FULL_BREAKDOWN` is set.
     breakdown: (usize, bool),
+    /// Bench the Jacobi and DIC solves too (minutes each at 400k).
+    other_preconditioners: bool,
+    /// Run without being named in `MPS_BENCH_SIZES`.
+    default: bool,
 }
 
-const SIZES: [Size; 2] = [
-    Size { name: "26k", spacing: 0.05, dt: 2e-3, plain_cg: true, breakdown: (BREAKDOWN_STEPS, true) },
-    Size { name: "100k", spacing: 0.025, dt: 1e-3, plain_cg: false, breakdown: (10, false) },
+/// The channel at D/dp 10, 20, 40 and 80 (the cylinder's resolutions): 7k, 26k, 100k and 400k particles.
+const SIZES: [Size; 4] = [
+    Size {
+        name: "7k",
+        spacing: 0.1,
+        dt: 4e-3,
+        plain_cg: true,
+        breakdown: (BREAKDOWN_STEPS, false),
+        other_preconditioners: true,
+        default: true,
+    },
+    Size {
+        name: "26k",
+        spacing: 0.05,
+        dt: 2e-3,
+        plain_cg: true,
+        breakdown: (BREAKDOWN_STEPS, true),
+        other_preconditioners: true,
+        default: true,
+    },
+    Size {
+        name: "100k",
+        spacing: 0.025,
+        dt: 1e-3,
+        plain_cg: false,
+        breakdown: (10, false),
+        other_preconditioners: true,
+        default: true,
+    },
+    Size {
+        name: "400k",
+        spacing: 0.0125,
+        dt: 5e-4,
+        plain_cg: false,
+        breakdown: (5, false),
+        other_preconditioners: false,
+        default: false,
+    },
 ];
 
 /// Step parameters of a submerged-cylinder-like run: no gravity, no free surface, free-slip walls.
@@ -204,8 +247,19 @@ fn bench_size(c: &mut Criterion, size: Size) {
         models: &sim.parameters.wall_models,
     };
     let mut laplacian = vec![DVec2::ZERO; positions.len()];
+    // The explicit phase's kernel.
     group.bench_function("operators/velocity_laplacian", |b| {
         b.iter(|| ops.velocity_laplacian(black_box(&velocity), &boundary, &mut laplacian))
+    });
+    // The correction phase's kernel (the product default: the minimum-pressure form, uncorrected).
+    let mut minimum = vec![0.0; positions.len()];
+    let mut gradient = vec![DVec2::ZERO; positions.len()];
+    let form = sim.parameters.pressure.gradient;
+    group.bench_function("operators/pressure_gradient", |b| {
+        b.iter(|| {
+            ops.minimum_pressure(black_box(&warm_pressure), &mut minimum);
+            ops.pressure_gradient(&warm_pressure, &minimum, form, false, &mut gradient)
+        })
     });
 
     // The system for the current positions, with the number density there (the simulation's operator).
@@ -248,8 +302,10 @@ fn bench_size(c: &mut Criterion, size: Size) {
     let mut group = c.benchmark_group(size.name);
     configure(&mut group, true);
     let zero = vec![0.0; positions.len()];
-    let mut preconditioners =
-        vec![Preconditioner::Multigrid, Preconditioner::Jacobi, Preconditioner::IncompleteCholesky];
+    let mut preconditioners = vec![Preconditioner::Multigrid];
+    if size.other_preconditioners {
+        preconditioners.extend([Preconditioner::Jacobi, Preconditioner::IncompleteCholesky]);
+    }
     if size.plain_cg {
         preconditioners.push(Preconditioner::None);
     }
@@ -281,7 +337,11 @@ fn benches(c: &mut Criterion) {
     eprintln!("rayon threads: {}", rayon::current_num_threads());
     let selected = std::env::var("MPS_BENCH_SIZES").ok();
     for size in SIZES {
-        if selected.as_deref().is_none_or(|list| list.split(',').any(|s| s.trim() == size.name)) {
+        let chosen = match selected.as_deref() {
+            Some(list) => list.split(',').any(|s| s.trim() == size.name),
+            None => size.default,
+        };
+        if chosen {
             bench_size(c, size);
         }
     }
