@@ -53,6 +53,8 @@ trap cleanup EXIT
 
 cargo build --release -q -p mps-driver
 cargo build --release -q -p xtask --features mpi
+# The MPI launcher is outside the default build, so it is linted here, once its libraries are installed.
+cargo clippy --release -q -p xtask --features mpi -- -D warnings
 DRIVER=$ROOT/target/release/mps-driver
 XTASK=$ROOT/target/release/xtask
 STUDY=(sweep --quick --reynolds 100,1000 --end 2.5 --set setup.analysis_start=1 --set output.recording=false
