@@ -40,6 +40,9 @@ pub struct StabilityArgs {
     /// 33 s.
     #[arg(long)]
     long: bool,
+    /// Only the extreme runs (no stabilising-model runs).
+    #[arg(long)]
+    no_models: bool,
     /// Resolutions D/dp of the extreme runs (default 10; the issue's full matrix is 10,20,40).
     #[arg(long, num_args = 1.., value_delimiter = ',')]
     resolutions: Vec<f64>,
@@ -55,7 +58,8 @@ pub struct StabilityArgs {
 /// The settings that fix the case list (stored in study.ron, so that collect can rebuild it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Preset {
-    pub models_end: f64,
+    /// Simulated time of the model runs, or `None` for no model runs.
+    pub models_end: Option<f64>,
     pub extremes_end: f64,
     pub analysis_start: Option<f64>,
     pub resolutions: Vec<f64>,
@@ -120,9 +124,9 @@ pub fn cases(preset: &Preset, out: &Path) -> Vec<StabilityCase> {
         a
     };
     let mut list = Vec::new();
-    for (label, setting, overrides) in MODELS {
-        let mut args = common("Paper", 100.0, 10.0, preset.models_end);
-        for o in overrides {
+    for (label, setting, overrides) in MODELS.iter().filter(|_| preset.models_end.is_some()) {
+        let mut args = common("Paper", 100.0, 10.0, preset.models_end.unwrap_or_default());
+        for o in overrides.iter() {
             args.extend(["--set".to_string(), o.to_string()]);
         }
         list.push(StabilityCase {
@@ -159,16 +163,24 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
     });
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let resolutions = if args.resolutions.is_empty() { vec![10.0] } else { args.resolutions.clone() };
-    let preset = if args.quick {
-        Preset { models_end: 12.0, extremes_end: 12.0, analysis_start: Some(5.0), resolutions: vec![10.0] }
+    let mut preset = if args.quick {
+        Preset {
+            models_end: Some(12.0),
+            extremes_end: 12.0,
+            analysis_start: Some(5.0),
+            resolutions: vec![10.0],
+        }
     } else {
         Preset {
-            models_end: 25.0,
+            models_end: Some(25.0),
             extremes_end: if args.long { 400.0 } else { 33.0 },
             analysis_start: None,
             resolutions,
         }
     };
+    if args.no_models {
+        preset.models_end = None;
+    }
     let study = cases(&preset, &out);
     let driver = args.batch.driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
@@ -268,7 +280,7 @@ pub fn invariants(summary: &Value, series: &str, resolution: f64) -> Invariants 
 /// Tables of the study in `out` from its cases' `summary.json` and `series.csv`.
 pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
     let study = cases(preset, out);
-    let default = read_summary(&study[0].run.dir);
+    let default = study.iter().find(|c| c.run.label == "default").and_then(|c| read_summary(&c.run.dir));
     let metric = |s: &Option<Value>, k: &str| s.as_ref().and_then(|s| s["metrics"][k].as_f64());
     let (st0, cd0) = (metric(&default, "strouhal"), metric(&default, "cd_mean"));
     let mut csv = String::from(
@@ -380,7 +392,7 @@ mod tests {
     #[test]
     fn the_case_list_has_every_model_and_both_ends_in_both_tunnels() {
         let preset = Preset {
-            models_end: 25.0,
+            models_end: Some(25.0),
             extremes_end: 33.0,
             analysis_start: None,
             resolutions: vec![10.0, 20.0],
@@ -389,6 +401,9 @@ mod tests {
         assert_eq!(list.len(), MODELS.len() + 2 * 2 * 2);
         assert_eq!(list[0].run.label, "default");
         assert!(list.iter().any(|c| c.run.dir == Path::new("/r/open-d20-re100000")));
+        let extremes = cases(&Preset { models_end: None, ..preset }, Path::new("/r"));
+        assert_eq!(extremes.len(), 8);
+        assert!(extremes.iter().all(|c| c.group == "extremes"));
         let dirs: std::collections::HashSet<_> = list.iter().map(|c| c.run.dir.clone()).collect();
         assert_eq!(dirs.len(), list.len(), "case folders must differ");
     }

@@ -89,8 +89,8 @@ pub enum StudyKind {
     },
     /// `cargo xtask stability`; the case list follows from these settings.
     Stability {
-        /// Simulated time of the stabilising-model runs (s).
-        models_end: f64,
+        /// Simulated time of the stabilising-model runs (s); `None`: no model runs.
+        models_end: Option<f64>,
         /// Simulated time of the extreme-Reynolds runs (s).
         extremes_end: f64,
         /// Start of the force analysis (s), if not the scene's default.
