@@ -293,4 +293,60 @@ mod tests {
         assert_eq!(slurm_time(90061.0), "1-01:01:01");
         assert_eq!(quote("a b'c"), r"'a b'\''c'");
     }
+
+    /// Without `--submit` the Slurm launcher only writes the two scripts: a job array over the study's
+    /// cases with the requests sized from `mps-driver check --json`, and the dependent collect job.
+    #[test]
+    fn slurm_scripts_cover_every_case_and_collect_afterwards() {
+        let exe = std::env::current_exe().unwrap();
+        let driver = exe.parent().and_then(Path::parent).unwrap().join("mps-driver");
+        assert!(driver.exists(), "{} missing: run the tests with cargo test --workspace", driver.display());
+        let out = std::env::temp_dir().join(format!("xtask-slurm-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).unwrap();
+        let runs: Vec<runner::RunCase> = ["100", "1000"]
+            .iter()
+            .map(|re| runner::RunCase {
+                label: format!("Re {re}"),
+                dir: out.join(format!("re{re}")),
+                args: vec!["--reynolds".into(), re.to_string(), "--set".into(), "time.end=2".into()],
+            })
+            .collect();
+        let kind = StudyKind::Sweep {
+            geometry: "Paper".into(),
+            resolution: 10.0,
+            end: 2.0,
+            reynolds: vec![100.0, 1000.0],
+        };
+        let study = write_study(&out, kind, &runs).unwrap();
+        let batch = BatchArgs { launcher: Launcher::Slurm, ..BatchArgs::default() };
+        let slurm = SlurmArgs {
+            throttle: Some(1),
+            partition: Some("short".into()),
+            cpus_per_task: 2,
+            time_factor: 2.0,
+            ..SlurmArgs::default()
+        };
+        assert!(matches!(launch(&driver, &study, &batch, &slurm, "test").unwrap(), Launched::Elsewhere));
+        let cases = std::fs::read_to_string(out.join("slurm/cases.sbatch")).unwrap();
+        let study_path = study.canonicalize().unwrap().display().to_string();
+        for line in [
+            "#SBATCH --array=0-1%1",
+            "#SBATCH --cpus-per-task=2",
+            // 7,092 particles x 500 steps is seconds: the ten-minute floor.
+            "#SBATCH --time=0-00:10:00",
+            "#SBATCH --partition=short",
+            "#SBATCH --requeue",
+            &format!("study '{study_path}' --progress lines"),
+        ] {
+            assert!(cases.contains(line), "{line:?} missing from\n{cases}");
+        }
+        // 2 x (10 MB + 1.6 kB x 7,092) + 200 MB, rounded up.
+        assert!(cases.contains("#SBATCH --mem=243M"), "{cases}");
+        let collect = std::fs::read_to_string(out.join("slurm/collect.sbatch")).unwrap();
+        let dir = out.canonicalize().unwrap().display().to_string();
+        assert!(collect.contains(&format!("collect '{dir}'")), "{collect}");
+        assert!(!out.join("slurm/jobs.txt").exists(), "nothing is submitted without --submit");
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }
