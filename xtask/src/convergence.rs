@@ -288,17 +288,11 @@ pub fn convergence(args: ConvergenceArgs) -> Result<()> {
     });
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let study = cases(args.quick, &out);
-    let driver = args.batch.driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
     let kind = mps_driver::study::StudyKind::Convergence { quick: args.quick };
-    let study_path = crate::launch::write_study(&out, kind, &runs)?;
-    match crate::launch::launch(&driver, &study_path, &args.batch, &args.slurm, "convergence")? {
-        crate::launch::Launched::Collect(wall) => {
-            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
-            collect(&out, args.quick)
-        }
-        crate::launch::Launched::Elsewhere => Ok(()),
-    }
+    crate::launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "convergence", || {
+        collect(&out, args.quick)
+    })
 }
 
 /// Tables and plot of the convergence study in `out` from its cases' `summary.json` (the batch wall time

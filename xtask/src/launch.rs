@@ -68,6 +68,30 @@ pub fn write_study(out: &Path, kind: StudyKind, cases: &[runner::RunCase]) -> Re
     Ok(path)
 }
 
+/// Writes `study.ron` for `runs` into `out`, runs it with the chosen launcher (building the driver unless
+/// `--driver` names one) and, when the cases ran under this process (local, or MPI rank 0), records the
+/// batch wall time in `wall_seconds.txt` and calls `collect`.
+pub fn run_study(
+    out: &Path,
+    kind: StudyKind,
+    runs: &[runner::RunCase],
+    batch: &BatchArgs,
+    slurm: &SlurmArgs,
+    tag: &str,
+    collect: impl FnOnce() -> Result<()>,
+) -> Result<()> {
+    // One build of the driver, then every case is a process of its own (a crash cannot take the study down).
+    let driver = batch.driver(&crate::workspace_root())?;
+    let study = write_study(out, kind, runs)?;
+    match launch(&driver, &study, batch, slurm, tag)? {
+        Launched::Collect(wall) => {
+            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
+            collect()
+        }
+        Launched::Elsewhere => Ok(()),
+    }
+}
+
 /// What a launch leaves to the caller.
 pub enum Launched {
     /// The cases ran here: collect now. The batch wall time in seconds.

@@ -169,8 +169,6 @@ fn sweep(args: SweepArgs) -> Result<()> {
     });
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
 
-    // One build of the driver, then every case is a process of its own (a crash cannot take the sweep down).
-    let driver = args.batch.driver(&root)?;
     let cases: Vec<Case> = reynolds
         .iter()
         .map(|&re| Case { reynolds: re, dir: out.join(format!("re{}", format_re(re))) })
@@ -204,14 +202,9 @@ fn sweep(args: SweepArgs) -> Result<()> {
         end,
         reynolds: reynolds.clone(),
     };
-    let study = launch::write_study(&out, kind, &runs)?;
-    match launch::launch(&driver, &study, &args.batch, &args.slurm, "sweep")? {
-        launch::Launched::Collect(wall) => {
-            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
-            collect(&cases, &out, resolution)
-        }
-        launch::Launched::Elsewhere => Ok(()),
-    }
+    launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "sweep", || {
+        collect(&cases, &out, resolution)
+    })
 }
 
 fn format_re(re: f64) -> String {

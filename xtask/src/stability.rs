@@ -182,7 +182,6 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
         preset.models_end = None;
     }
     let study = cases(&preset, &out);
-    let driver = args.batch.driver(&root)?;
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
     let kind = mps_driver::study::StudyKind::Stability {
         models_end: preset.models_end,
@@ -190,14 +189,9 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
         analysis_start: preset.analysis_start,
         resolutions: preset.resolutions.clone(),
     };
-    let study_path = crate::launch::write_study(&out, kind, &runs)?;
-    match crate::launch::launch(&driver, &study_path, &args.batch, &args.slurm, "stability")? {
-        crate::launch::Launched::Collect(wall) => {
-            std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;
-            collect(&out, &preset)
-        }
-        crate::launch::Launched::Elsewhere => Ok(()),
-    }
+    crate::launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "stability", || {
+        collect(&out, &preset)
+    })
 }
 
 /// The invariants of one run over its whole series.
