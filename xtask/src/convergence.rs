@@ -282,11 +282,10 @@ fn rows(study: &[StudyCase], found: &[Option<Figures>]) -> Vec<Row> {
 }
 
 pub fn convergence(args: ConvergenceArgs) -> Result<()> {
-    let root = crate::workspace_root();
-    let out = args.out.clone().unwrap_or_else(|| {
-        root.join(if args.quick { "results/convergence-quick" } else { "results/convergence" })
-    });
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let out = runner::results_folder(
+        args.out.as_deref(),
+        if args.quick { "results/convergence-quick" } else { "results/convergence" },
+    )?;
     let study = cases(args.quick, &out);
     let runs: Vec<RunCase> = study.iter().map(|c| c.run.clone()).collect();
     let kind = mps_driver::study::StudyKind::Convergence { quick: args.quick };

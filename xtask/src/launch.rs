@@ -322,9 +322,7 @@ mod tests {
     /// cases with the requests sized from `mps-driver check --json`, and the dependent collect job.
     #[test]
     fn slurm_scripts_cover_every_case_and_collect_afterwards() {
-        let exe = std::env::current_exe().unwrap();
-        let driver = exe.parent().and_then(Path::parent).unwrap().join("mps-driver");
-        assert!(driver.exists(), "{} missing: run the tests with cargo test --workspace", driver.display());
+        let driver = runner::test_driver();
         let out = std::env::temp_dir().join(format!("xtask-slurm-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         std::fs::create_dir_all(&out).unwrap();

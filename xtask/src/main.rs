@@ -16,7 +16,7 @@
 //! (`--launcher local|slurm|mpi`, see `launch.rs`); `cargo xtask collect DIR` rebuilds the tables and
 //! plots of a study folder from its cases' `summary.json`, wherever they ran.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -150,7 +150,6 @@ pub(crate) fn workspace_root() -> PathBuf {
 }
 
 fn sweep(args: SweepArgs) -> Result<()> {
-    let root = workspace_root();
     let resolution = args.resolution.unwrap_or(if args.quick { 10.0 } else { 20.0 });
     let reynolds = if !args.reynolds.is_empty() {
         args.reynolds.clone()
@@ -164,10 +163,10 @@ fn sweep(args: SweepArgs) -> Result<()> {
         Geometry::Paper => "Paper",
         Geometry::Open => "Open",
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        root.join("results/sweep").join(format!("{}-d{}", geometry.to_lowercase(), resolution))
-    });
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let out = runner::results_folder(
+        args.out.as_deref(),
+        &format!("results/sweep/{}-d{}", geometry.to_lowercase(), resolution),
+    )?;
 
     let cases: Vec<Case> = reynolds
         .iter()
@@ -281,9 +280,7 @@ mod tests {
     #[test]
     fn quick_sweep_runs_a_case_and_collects_it() {
         // `cargo test --workspace` builds the driver binary next to this test's directory.
-        let exe = std::env::current_exe().unwrap();
-        let driver = exe.parent().and_then(Path::parent).unwrap().join("mps-driver");
-        assert!(driver.exists(), "{} missing: run the tests with cargo test --workspace", driver.display());
+        let driver = runner::test_driver();
         let out = std::env::temp_dir().join(format!("xtask-quick-sweep-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         let args = || SweepArgs {

@@ -72,6 +72,22 @@ pub fn build_driver(root: &Path) -> Result<PathBuf> {
     Ok(root.join("target/release/mps-driver"))
 }
 
+/// The results folder of a study: `out` if given, else `default` under the workspace; created if missing.
+pub fn results_folder(out: Option<&Path>, default: &str) -> Result<PathBuf> {
+    let out = out.map_or_else(|| crate::workspace_root().join(default), Path::to_path_buf);
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    Ok(out)
+}
+
+/// The driver binary that `cargo test --workspace` builds next to the test executables.
+#[cfg(test)]
+pub fn test_driver() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    let driver = exe.parent().and_then(Path::parent).expect("target folder").join("mps-driver");
+    assert!(driver.exists(), "{} missing: run the tests with cargo test --workspace", driver.display());
+    driver
+}
+
 /// The parsed `summary.json` of a run folder, if there is one.
 ///
 /// Also used for a case folder of a study: [`mps_driver::study::status_of`] reads the same field.

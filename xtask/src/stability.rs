@@ -15,7 +15,7 @@
 //! `stability.csv` and `stability.md`.
 
 use crate::runner::{RunCase, read_summary};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -157,11 +157,10 @@ pub fn cases(preset: &Preset, out: &Path) -> Vec<StabilityCase> {
 }
 
 pub fn stability(args: StabilityArgs) -> Result<()> {
-    let root = crate::workspace_root();
-    let out = args.out.clone().unwrap_or_else(|| {
-        root.join(if args.quick { "results/stability-quick" } else { "results/stability" })
-    });
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let out = crate::runner::results_folder(
+        args.out.as_deref(),
+        if args.quick { "results/stability-quick" } else { "results/stability" },
+    )?;
     let resolutions = if args.resolutions.is_empty() { vec![10.0] } else { args.resolutions.clone() };
     let mut preset = if args.quick {
         Preset {
