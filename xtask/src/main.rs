@@ -136,12 +136,16 @@ fn collect_study(dir: &Path) -> Result<()> {
             collect(&cases, dir, resolution)
         }
         mps_driver::study::StudyKind::Convergence { quick } => convergence::collect(dir, quick),
-        mps_driver::study::StudyKind::Stability { models_end, extremes_end, analysis_start, resolutions } => {
-            stability::collect(
-                dir,
-                &stability::Preset { models_end, extremes_end, analysis_start, resolutions },
-            )
-        }
+        mps_driver::study::StudyKind::Stability {
+            models_end,
+            extremes_end,
+            analysis_start,
+            resolutions,
+            tunnels,
+        } => stability::collect(
+            dir,
+            &stability::Preset { models_end, extremes_end, analysis_start, resolutions, tunnels },
+        ),
     }
 }
 

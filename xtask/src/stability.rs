@@ -46,6 +46,10 @@ pub struct StabilityArgs {
     /// Resolutions D/dp of the extreme runs (default 10; the issue's full matrix is 10,20,40).
     #[arg(long, num_args = 1.., value_delimiter = ',')]
     resolutions: Vec<f64>,
+    /// Tunnels of the extreme runs (default both), e.g. `--tunnels open` to add the open tunnel at a
+    /// resolution whose paper-tunnel pair the sweep already ran.
+    #[arg(long, num_args = 1.., value_delimiter = ',', value_enum)]
+    tunnels: Vec<TunnelArg>,
     #[command(flatten)]
     batch: crate::runner::BatchArgs,
     #[command(flatten)]
@@ -53,6 +57,25 @@ pub struct StabilityArgs {
     /// Results folder (default results/stability, or results/stability-quick).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// A tunnel geometry on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TunnelArg {
+    /// The paper's tunnel (Table 3).
+    Paper,
+    /// The open (low-blockage) tunnel.
+    Open,
+}
+
+impl TunnelArg {
+    /// The scene's spelling (`setup.tunnel=...`).
+    fn scene_name(self) -> &'static str {
+        match self {
+            TunnelArg::Paper => "Paper",
+            TunnelArg::Open => "Open",
+        }
+    }
 }
 
 /// The settings that fix the case list (stored in study.ron, so that collect can rebuild it).
@@ -63,6 +86,8 @@ pub struct Preset {
     pub extremes_end: f64,
     pub analysis_start: Option<f64>,
     pub resolutions: Vec<f64>,
+    /// Tunnels of the extreme runs, as the scene spells them (`Paper`, `Open`).
+    pub tunnels: Vec<String>,
 }
 
 /// One run and what it is.
@@ -136,7 +161,7 @@ pub fn cases(preset: &Preset, out: &Path) -> Vec<StabilityCase> {
             resolution: 10.0,
         });
     }
-    for tunnel in ["Paper", "Open"] {
+    for tunnel in preset.tunnels.iter().map(String::as_str) {
         for &d in &preset.resolutions {
             for re in [50.0, 100000.0] {
                 let label = format!("{} d{d} Re {re}", tunnel.to_lowercase());
@@ -162,12 +187,18 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
         if args.quick { "results/stability-quick" } else { "results/stability" },
     )?;
     let resolutions = if args.resolutions.is_empty() { vec![10.0] } else { args.resolutions.clone() };
+    let tunnels: Vec<String> = if args.tunnels.is_empty() {
+        vec!["Paper".into(), "Open".into()]
+    } else {
+        args.tunnels.iter().map(|t| t.scene_name().to_string()).collect()
+    };
     let mut preset = if args.quick {
         Preset {
             models_end: Some(12.0),
             extremes_end: 12.0,
             analysis_start: Some(5.0),
             resolutions: vec![10.0],
+            tunnels,
         }
     } else {
         Preset {
@@ -175,6 +206,7 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
             extremes_end: if args.long { 400.0 } else { 33.0 },
             analysis_start: None,
             resolutions,
+            tunnels,
         }
     };
     if args.no_models {
@@ -187,6 +219,7 @@ pub fn stability(args: StabilityArgs) -> Result<()> {
         extremes_end: preset.extremes_end,
         analysis_start: preset.analysis_start,
         resolutions: preset.resolutions.clone(),
+        tunnels: preset.tunnels.clone(),
     };
     crate::launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "stability", || {
         collect(&out, &preset)
@@ -389,15 +422,20 @@ mod tests {
             extremes_end: 33.0,
             analysis_start: None,
             resolutions: vec![10.0, 20.0],
+            tunnels: vec!["Paper".into(), "Open".into()],
         };
         let list = cases(&preset, Path::new("/r"));
         assert_eq!(list.len(), MODELS.len() + 2 * 2 * 2);
         assert_eq!(list[0].run.label, "default");
         assert!(list.iter().any(|c| c.run.dir == Path::new("/r/open-d20-re100000")));
-        let extremes = cases(&Preset { models_end: None, ..preset }, Path::new("/r"));
+        let extremes = cases(&Preset { models_end: None, ..preset.clone() }, Path::new("/r"));
         assert_eq!(extremes.len(), 8);
         assert!(extremes.iter().all(|c| c.group == "extremes"));
         let dirs: std::collections::HashSet<_> = list.iter().map(|c| c.run.dir.clone()).collect();
         assert_eq!(dirs.len(), list.len(), "case folders must differ");
+        let open =
+            cases(&Preset { models_end: None, tunnels: vec!["Open".into()], ..preset }, Path::new("/r"));
+        assert_eq!(open.len(), 4);
+        assert!(open.iter().all(|c| c.run.args.contains(&"setup.tunnel=Open".to_string())));
     }
 }

@@ -97,7 +97,14 @@ pub enum StudyKind {
         analysis_start: Option<f64>,
         /// Resolutions D/dp of the extreme runs.
         resolutions: Vec<f64>,
+        /// Tunnels of the extreme runs (`Paper`, `Open`); both when left out (study files before this field).
+        #[serde(default = "both_tunnels")]
+        tunnels: Vec<String>,
     },
+}
+
+fn both_tunnels() -> Vec<String> {
+    vec!["Paper".into(), "Open".into()]
 }
 
 /// One run of a study.
