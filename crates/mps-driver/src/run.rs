@@ -82,6 +82,9 @@ pub struct Summary {
     pub pressure_iterations_max: usize,
     /// Steps whose pressure solve missed the tolerance.
     pub pressure_unconverged_steps: u64,
+    /// Particle moves of the wall-penetration guard over the run (`collision.penetration_limit`; per step in
+    /// `series.csv`). Zero in a healthy run: each one is a fluid particle that had slipped into a wall.
+    pub wall_pushes: u64,
     /// Particle-steps per second of wall time.
     pub particle_steps_per_second: f64,
     /// Time step (s).
@@ -246,6 +249,9 @@ struct Checkpoint<P, O> {
     iterations_max: usize,
     unconverged: u64,
     wall_seconds: f64,
+    /// Absent in checkpoints written before the guard existed.
+    #[serde(default)]
+    wall_pushes: u64,
 }
 
 /// Runs a scene into `out`, writing `summary.json` (also on failure), `series.csv`, `scene.ron`, the
@@ -323,6 +329,7 @@ fn run_loop(
         pressure_iterations_mean: 0.0,
         pressure_iterations_max: 0,
         pressure_unconverged_steps: 0,
+        wall_pushes: 0,
         particle_steps_per_second: 0.0,
         dt: scene.time.dt,
         timings: PhaseTimes::default(),
@@ -347,6 +354,7 @@ fn run_loop(
         iterations_sum = c.iterations_sum;
         summary.pressure_iterations_max = c.iterations_max;
         summary.pressure_unconverged_steps = c.unconverged;
+        summary.wall_pushes = c.wall_pushes;
         wall_before = c.wall_seconds;
     }
     summary.write(out)?;
@@ -361,21 +369,29 @@ fn run_loop(
             }
             Some(step) => {
                 // Drop what was written after the checkpoint: the resumed run writes it again.
+                let unreadable = || {
+                    format!(
+                        "cannot resume: {} is missing or unreadable; a resumed run continues the outputs of \
+                         the run it resumes, so keep them beside checkpoint.json (or start a fresh run)",
+                        path.display()
+                    )
+                };
                 if file == "series.csv" {
                     truncate_csv(&path, header, |_, line| {
                         line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)
-                    })?;
+                    })
+                    .with_context(unreadable)?;
                 } else {
-                    truncate_csv(&path, header, |k, _| k as u64 <= step)?;
+                    truncate_csv(&path, header, |k, _| k as u64 <= step).with_context(unreadable)?;
                 }
-                let f = std::fs::OpenOptions::new().append(true).open(&path)?;
+                let f = std::fs::OpenOptions::new().append(true).open(&path).with_context(unreadable)?;
                 Ok(BufWriter::new(f))
             }
         }
     };
     let mut series = csv_writer(
         "series.csv",
-        "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions",
+        "step,time,kinetic_energy,mean_density_ratio,pressure_iterations,relative_residual,max_speed,collisions,wall_pushes",
     )?;
     let mut observer_csv = match observer.csv() {
         Some((file, header)) => Some(csv_writer(file, header)?),
@@ -445,6 +461,7 @@ fn run_loop(
             iterations_max: summary.pressure_iterations_max,
             unconverged: summary.pressure_unconverged_steps,
             wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+            wall_pushes: summary.wall_pushes,
         };
         let tmp = out.join("checkpoint.json.tmp");
         std::fs::write(&tmp, serde_json::to_string(&c)?).context("cannot write checkpoint.json.tmp")?;
@@ -480,6 +497,7 @@ fn run_loop(
             Err(e) => break Err(e),
         };
         iterations_sum += report.solve.iterations as u64;
+        summary.wall_pushes += report.wall_pushes as u64;
         summary.pressure_iterations_max = summary.pressure_iterations_max.max(report.solve.iterations);
         if !report.solve.converged {
             summary.pressure_unconverged_steps += 1;
@@ -494,7 +512,7 @@ fn run_loop(
         if simulation.step % scene.output.series_every.max(1) as u64 == 0 {
             writeln!(
                 series,
-                "{},{:.9e},{:.9e},{:.9e},{},{:.3e},{:.6e},{}",
+                "{},{:.9e},{:.9e},{:.9e},{},{:.3e},{:.6e},{},{}",
                 simulation.step,
                 simulation.time,
                 simulation.kinetic_energy(),
@@ -502,7 +520,8 @@ fn run_loop(
                 report.solve.iterations,
                 report.solve.relative_residual,
                 report.max_speed,
-                report.collisions
+                report.collisions,
+                report.wall_pushes
             )?;
         }
         if let Some(f) = frames.as_mut()

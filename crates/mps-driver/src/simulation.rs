@@ -5,7 +5,7 @@ use glam::{DMat2, DVec2};
 use mps_conditioner::Recirculation;
 use mps_core::{Domain, ParticleKind, Particles, PermuteScratch, ReferenceConstants};
 use mps_neighbours::{NeighbourError, NeighbourList};
-use mps_operators::{Boundary, CollisionModel, GradientForm, Operators, ShiftingModel, WallModel};
+use mps_operators::{Boundary, CollisionModel, GradientForm, Operators, ShiftingModel, WallModel, WallPush};
 use mps_pressure::{PressureError, PressureInputs, PressureSystem, SolveReport, SourceTerm};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -102,6 +102,8 @@ pub struct StepReport {
     pub solve: SolveReport,
     /// Colliding pairs.
     pub collisions: usize,
+    /// Fluid particles the wall-penetration guard put back above a wall (`CollisionModel::penetration_limit`).
+    pub wall_pushes: usize,
     /// Largest fluid speed after the step (m/s).
     pub max_speed: f64,
     /// Extra neighbour rebuilds triggered by the skin.
@@ -163,6 +165,7 @@ struct Scratch {
     divergence: Vec<f64>,
     dirichlet: Vec<bool>,
     shift: Vec<DVec2>,
+    wall_push: Vec<WallPush>,
     velocity_gradient: Vec<DMat2>,
     order: Vec<u32>,
     permute: PermuteScratch,
@@ -207,6 +210,9 @@ impl Simulation {
         s.minimum.resize(n, 0.0);
         s.divergence.resize(n, 0.0);
         s.dirichlet.resize(n, false);
+        if sim.parameters.collision.is_some_and(|c| c.penetration_limit.is_some()) {
+            s.wall_push.resize(n, WallPush::default());
+        }
         if sim.parameters.shifting.is_some() || sim.parameters.corrected_laplacian {
             s.shift.resize(n, DVec2::ZERO);
             s.velocity_gradient.resize(n, DMat2::ZERO);
@@ -578,6 +584,11 @@ impl Simulation {
         if let Some(shift) = p.shifting {
             report.extra_rebuilds += self.shift_particles(shift)?;
         }
+        if let Some(collision) = p.collision.filter(|c| c.penetration_limit.is_some()) {
+            let (pushes, rebuilds) = self.guard_walls(collision)?;
+            report.wall_pushes = pushes;
+            report.extra_rebuilds += rebuilds;
+        }
         // Recirculation bookkeeping on the completed step (paper sections 3.2-3.3): the warm-up cap
         // u_x <= U, or the transverse reset of particles that crossed x0 during the step.
         if let Some(rec) = &self.recirculation {
@@ -597,6 +608,49 @@ impl Simulation {
         report.max_speed = self.check_state()?;
         self.timings.checks += t5.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// The wall-penetration guard ([`CollisionModel::wall_penetrations`]) on the corrected state; the
+    /// velocity it removes goes into the bodies' collision forces (it is part of the same safety net).
+    /// Returns the particles it moved and the extra neighbour rebuilds it needed.
+    fn guard_walls(&mut self, collision: CollisionModel) -> Result<(usize, usize), SimulationError> {
+        let mut rebuilds = 0;
+        if !self.neighbours.is_valid_for(&self.particles.position) {
+            self.rebuild_neighbours()?;
+            rebuilds += 1;
+        }
+        let p = &mut self.particles;
+        let pushes = {
+            let ops = Operators::new(&p.position, &p.kind, &self.neighbours, &self.constants);
+            let boundary = Boundary {
+                body: &p.body,
+                normal: &p.normal,
+                depth: &p.depth,
+                models: &self.parameters.wall_models,
+            };
+            collision.wall_penetrations(&ops, &boundary, &p.velocity, &mut self.scratch.wall_push)
+        };
+        if pushes == 0 {
+            return Ok((0, rebuilds));
+        }
+        let push = &self.scratch.wall_push;
+        let domain = self.domain;
+        p.position.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (x, u))| {
+            if push[i].position != DVec2::ZERO {
+                *x = domain.wrap(*x + push[i].position);
+                *u += push[i].velocity;
+            }
+        });
+        let mass = self.parameters.density * self.constants.spacing * self.constants.spacing;
+        let dt = self.parameters.dt;
+        for (k, &body) in self.tracked_bodies.iter().enumerate() {
+            let taken = mps_core::deterministic_sum(push.len(), |i| {
+                if push[i].body == body { push[i].velocity } else { DVec2::ZERO }
+            });
+            // The fluid gains `mass * du`; the body takes the reaction.
+            self.collision_forces[k] -= mass / dt * taken;
+        }
+        Ok((pushes, rebuilds))
     }
 
     /// Particle shifting with the velocity correction ([`ShiftingModel`]) on the corrected state. Returns

@@ -20,11 +20,42 @@ pub struct CollisionModel {
     pub boundary_distance_ratio: f64,
     /// Coefficient of restitution. Default 0.2.
     pub restitution: f64,
+    /// Wall-penetration guard: a fluid particle found deeper than this many spacings below a boundary
+    /// surface at the end of a step is put back at that depth and loses its velocity into the wall
+    /// ([`CollisionModel::wall_penetrations`]). `None` turns it off. Default `Some(0.5)`: fluid particles
+    /// sit at or above the surface (the deepest seen in developed D/dp 20 wakes is about 0.1 l0), so the
+    /// guard acts only on a particle that has already slipped into the wall layer. There the dummy
+    /// particles, which carry no pressure, cannot push it back, and the pressure of the fluid behind it
+    /// drives it deeper every step until it collapses onto a dummy (the blow-up of the paper tunnel at
+    /// Re = 50,000, D/dp = 20, step 12,573, without the guard).
+    pub penetration_limit: Option<f64>,
 }
 
 impl Default for CollisionModel {
     fn default() -> Self {
-        Self { distance_ratio: 0.5, boundary_distance_ratio: 0.85, restitution: 0.2 }
+        Self {
+            distance_ratio: 0.5,
+            boundary_distance_ratio: 0.85,
+            restitution: 0.2,
+            penetration_limit: Some(0.5),
+        }
+    }
+}
+
+/// What the wall-penetration guard does to one fluid particle in a step (zero when it does nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallPush {
+    /// Displacement back to the allowed depth (m).
+    pub position: DVec2,
+    /// Velocity change (m/s): the removed velocity into the wall.
+    pub velocity: DVec2,
+    /// Body of the boundary particle the surface was taken from ([`mps_core::NO_BODY`] if none).
+    pub body: u32,
+}
+
+impl Default for WallPush {
+    fn default() -> Self {
+        Self { position: DVec2::ZERO, velocity: DVec2::ZERO, body: mps_core::NO_BODY }
     }
 }
 
@@ -72,6 +103,60 @@ impl CollisionModel {
 }
 
 impl CollisionModel {
+    /// The wall-penetration guard (see [`CollisionModel::penetration_limit`]) on the state at the end of a
+    /// step: for each fluid particle, the nearest boundary particle `k` within `2 l0` gives the local surface
+    /// (its outward normal `n_k` and depth `d_k`), so the particle's height above the surface is
+    /// `s = (x_i - x_k) . n_k - d_k`. Where `s < -limit l0` the particle is moved back along `n_k` to
+    /// `s = -limit l0` and its velocity relative to the boundary loses its component into the wall
+    /// (restitution 0). Writes one [`WallPush`] per particle into `out` and returns how many particles it
+    /// moved. Deterministic (each particle is independent).
+    pub fn wall_penetrations(
+        &self,
+        ops: &Operators<'_>,
+        boundary: &Boundary<'_>,
+        velocity: &[DVec2],
+        out: &mut [WallPush],
+    ) -> usize {
+        let Some(limit) = self.penetration_limit else {
+            out.iter_mut().for_each(|w| *w = WallPush::default());
+            return 0;
+        };
+        let l0 = ops.constants.spacing;
+        let allowed = -limit * l0;
+        out.par_iter_mut()
+            .enumerate()
+            .map(|(i, push)| {
+                *push = WallPush::default();
+                if ops.kinds[i] != ParticleKind::Fluid {
+                    return 0;
+                }
+                let nearest = ops
+                    .neighbours
+                    .neighbours(i, ops.positions, 2.0 * l0)
+                    .filter(|nb| ops.kinds[nb.j] != ParticleKind::Fluid)
+                    // Ties broken by index, so the choice does not depend on the list order.
+                    .min_by(|a, b| a.distance.total_cmp(&b.distance).then(a.j.cmp(&b.j)));
+                let Some(nb) = nearest else { return 0 };
+                let normal = boundary.normal[nb.j];
+                if normal == DVec2::ZERO {
+                    return 0;
+                }
+                // `displacement` points from i to k.
+                let height = (-nb.displacement).dot(normal) - boundary.depth[nb.j];
+                if height >= allowed {
+                    return 0;
+                }
+                let into_wall = (velocity[i] - velocity[nb.j]).dot(normal).min(0.0);
+                *push = WallPush {
+                    position: (allowed - height) * normal,
+                    velocity: -into_wall * normal,
+                    body: boundary.body[nb.j],
+                };
+                1
+            })
+            .sum()
+    }
+
     /// The velocity the collisions take from the fluid on boundary particles of body `body_id` (m/s, summed
     /// over the fluid particles, before multiplying by their mass): `sum (1 + e) approach e_ij` over the
     /// fluid-boundary pairs that [`CollisionModel::velocity_changes`] treats as colliding, with the same
