@@ -248,6 +248,10 @@ fn both_ends_of_the_reynolds_range_hold_the_invariants() {
             .map(|l| l.split(',').nth(2).unwrap().parse::<f64>().unwrap())
             .fold(0.0, f64::max);
         assert!(peak < 2.0 * uniform, "Re {re}: kinetic energy {peak} against {uniform}");
+        // The wall-penetration guard's count in summary.json is the sum of its per-step column.
+        let pushes: u64 =
+            series.lines().skip(1).map(|l| l.split(',').nth(8).unwrap().parse::<u64>().unwrap()).sum();
+        assert_eq!(summary.wall_pushes, pushes, "Re {re}");
     }
 }
 

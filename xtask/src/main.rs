@@ -217,13 +217,14 @@ fn format_re(re: f64) -> String {
 /// Gathers every case's `summary.json` into `sweep.csv` and `sweep.md`; missing or failed cases are listed
 /// by name. Each case is also checked against the stability invariants over its whole `series.csv`
 /// ([`stability::invariants`]; `resolution` is D/dp, for the uniform stream's energy), and the number of
-/// shedding cycles in its analysis window is shown, so a case too short for 10 cycles is visible.
+/// shedding cycles in its analysis window is shown, so a case too short for 10 cycles is visible, and the
+/// moves of the wall-penetration guard (`wall_pushes`), so a case that needed the safety net is visible too.
 fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
     let mut csv = String::from(
-        "reynolds,nu,strouhal,cd_mean,cl_rms,cl_amplitude,particles,steps,wall_seconds,status,shedding_cycles,invariants\n",
+        "reynolds,nu,strouhal,cd_mean,cl_rms,cl_amplitude,particles,steps,wall_seconds,status,shedding_cycles,wall_pushes,invariants\n",
     );
     let mut md = String::from(
-        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status | cycles | invariants |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status | cycles | wall pushes | invariants |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut problems = Vec::new();
     for case in cases {
@@ -255,6 +256,8 @@ fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
             num(&s["wall_seconds"]),
             status.replace(',', ";"),
             m["shedding_cycles"].as_f64().map_or(String::new(), |c| format!("{c:.1}")),
+            // Blank for runs of builds before the wall-penetration guard.
+            s["wall_pushes"].as_u64().map_or(String::new(), |n| n.to_string()),
             {
                 let series = std::fs::read_to_string(case.dir.join("series.csv")).unwrap_or_default();
                 let inv = stability::invariants(&s, &series, resolution);
@@ -307,7 +310,10 @@ mod tests {
         let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
         let row = csv.lines().nth(1).expect("one case");
         assert!(row.starts_with("100,3.000e-2,,"), "{row}");
-        assert!(row.ends_with(",ok,,ok"), "status ok, no cycles in 2 s, invariants ok: {row}");
+        assert!(
+            row.ends_with(",ok,,0,ok"),
+            "status ok, no cycles in 2 s, no wall pushes, invariants ok: {row}"
+        );
         assert!(out.join("st_vs_re.png").exists());
         let summary = out.join("re100/summary.json");
         let before = std::fs::metadata(&summary).unwrap().modified().unwrap();

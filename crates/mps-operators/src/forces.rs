@@ -311,3 +311,75 @@ impl Operators<'_> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::WallModel;
+    use mps_core::{Domain, KernelRadii, ReferenceConstants};
+    use mps_neighbours::NeighbourList;
+
+    /// A flat wall under fluid on a lattice: rows 0-2 dummy, row 3 wall (its surface at y = 4 l0, normal
+    /// +y), rows 4 and up fluid. Returns positions, kinds, normals, depths and bodies.
+    fn wall_and_fluid(l0: f64) -> (Vec<DVec2>, Vec<ParticleKind>, Vec<DVec2>, Vec<f64>, Vec<u32>) {
+        let (mut x, mut kind, mut normal, mut depth, mut body) = (vec![], vec![], vec![], vec![], vec![]);
+        for j in 0..10 {
+            for i in 0..16 {
+                x.push(DVec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0));
+                let boundary = j < 4;
+                kind.push(match j {
+                    0..=2 => ParticleKind::Dummy,
+                    3 => ParticleKind::Wall,
+                    _ => ParticleKind::Fluid,
+                });
+                normal.push(if boundary { DVec2::Y } else { DVec2::ZERO });
+                depth.push(if boundary { (4.0 - (j as f64 + 0.5)) * l0 } else { 0.0 });
+                body.push(if boundary { 7 } else { mps_core::NO_BODY });
+            }
+        }
+        (x, kind, normal, depth, body)
+    }
+
+    #[test]
+    fn the_wall_guard_puts_back_only_a_particle_deeper_than_the_limit() {
+        let l0 = 0.05;
+        let (mut x, kind, normal, depth, body) = wall_and_fluid(l0);
+        let surface = 4.0 * l0;
+        // Two fluid particles of row 4 pushed between the wall particles (half a column over): one 0.8 l0
+        // below the surface (past the 0.5 l0 limit), one 0.3 l0 below (within it).
+        let (deep, shallow) = (4 * 16 + 5, 4 * 16 + 10);
+        x[deep] = DVec2::new(6.0 * l0, surface - 0.8 * l0);
+        x[shallow] = DVec2::new(11.0 * l0, surface - 0.3 * l0);
+        let mut velocity = vec![DVec2::ZERO; x.len()];
+        velocity[deep] = DVec2::new(1.0, -2.0);
+        velocity[shallow] = DVec2::new(1.0, -2.0);
+        let domain = Domain::new(DVec2::ZERO, DVec2::new(16.0 * l0, 10.0 * l0), [true, false]).unwrap();
+        let constants = ReferenceConstants::from_lattice(l0, KernelRadii::default());
+        let mut list = NeighbourList::new(domain, constants.max_radius(), 0.1 * l0).unwrap();
+        list.build(&x).unwrap();
+        let ops = Operators::new(&x, &kind, &list, &constants);
+        let models = [WallModel::NoSlip];
+        let boundary = Boundary { body: &body, normal: &normal, depth: &depth, models: &models };
+        let mut out = vec![WallPush::default(); x.len()];
+
+        let guard = CollisionModel::default();
+        assert_eq!(guard.wall_penetrations(&ops, &boundary, &velocity, &mut out), 1);
+        // Back to 0.5 l0 below the surface, straight up; the velocity into the wall removed, the
+        // tangential part kept; the body of the wall recorded.
+        assert!((out[deep].position - DVec2::new(0.0, 0.3 * l0)).length() < 1e-12, "{:?}", out[deep]);
+        assert!((out[deep].velocity - DVec2::new(0.0, 2.0)).length() < 1e-12);
+        assert_eq!(out[deep].body, 7);
+        for (i, push) in out.iter().enumerate().filter(|(i, _)| *i != deep) {
+            assert_eq!(*push, WallPush::default(), "particle {i} was moved");
+        }
+        // Moving away from the wall keeps the velocity, only the position is restored.
+        velocity[deep] = DVec2::new(1.0, 0.5);
+        guard.wall_penetrations(&ops, &boundary, &velocity, &mut out);
+        assert_eq!(out[deep].velocity, DVec2::ZERO);
+        assert!(out[deep].position.y > 0.0);
+
+        let off = CollisionModel { penetration_limit: None, ..guard };
+        assert_eq!(off.wall_penetrations(&ops, &boundary, &velocity, &mut out), 0);
+        assert!(out.iter().all(|p| *p == WallPush::default()));
+    }
+}
