@@ -93,7 +93,8 @@ pub struct Scene {
     /// would put `P = 0` inside the flow.
     #[serde(default)]
     pub free_surface: Option<FreeSurface>,
-    /// Collision safety net; `None` (the default) disables it.
+    /// Collision safety net, with its wall-penetration guard (`penetration_limit`, default 0.5 l0 below the
+    /// surface; see `CollisionModel`); `None` (the default) disables both.
     #[serde(default)]
     pub collision: Option<CollisionModel>,
     /// Particle shifting with the velocity correction (`Some(())` for the defaults: coefficient 0.04, cap
