@@ -320,8 +320,16 @@ mod tests {
     use mps_neighbours::NeighbourList;
 
     /// A flat wall under fluid on a lattice: rows 0-2 dummy, row 3 wall (its surface at y = 4 l0, normal
-    /// +y), rows 4 and up fluid. Returns positions, kinds, normals, depths and bodies.
-    fn wall_and_fluid(l0: f64) -> (Vec<DVec2>, Vec<ParticleKind>, Vec<DVec2>, Vec<f64>, Vec<u32>) {
+    /// +y), rows 4 and up fluid.
+    struct WallScene {
+        x: Vec<DVec2>,
+        kind: Vec<ParticleKind>,
+        normal: Vec<DVec2>,
+        depth: Vec<f64>,
+        body: Vec<u32>,
+    }
+
+    fn wall_and_fluid(l0: f64) -> WallScene {
         let (mut x, mut kind, mut normal, mut depth, mut body) = (vec![], vec![], vec![], vec![], vec![]);
         for j in 0..10 {
             for i in 0..16 {
@@ -337,13 +345,13 @@ mod tests {
                 body.push(if boundary { 7 } else { mps_core::NO_BODY });
             }
         }
-        (x, kind, normal, depth, body)
+        WallScene { x, kind, normal, depth, body }
     }
 
     #[test]
     fn the_wall_guard_puts_back_only_a_particle_deeper_than_the_limit() {
         let l0 = 0.05;
-        let (mut x, kind, normal, depth, body) = wall_and_fluid(l0);
+        let WallScene { mut x, kind, normal, depth, body } = wall_and_fluid(l0);
         let surface = 4.0 * l0;
         // Two fluid particles of row 4 pushed between the wall particles (half a column over): one 0.8 l0
         // below the surface (past the 0.5 l0 limit), one 0.3 l0 below (within it).
