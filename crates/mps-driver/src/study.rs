@@ -147,7 +147,11 @@ impl Study {
     pub fn save(&self, path: &Path) -> Result<(), StudyError> {
         let text = ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
             .expect("a study always serialises");
-        let tmp = path.with_extension("ron.tmp");
+        // A temporary name of this writer's own: under `mpirun` every rank writes the same study file at
+        // once, and with a shared name one rank's rename would take the other's file away.
+        static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = path.with_extension(format!("ron.{}-{n}.tmp", std::process::id()));
         let io = |source| StudyError::Io { path: path.display().to_string(), source };
         std::fs::write(&tmp, text + "\n").map_err(io)?;
         std::fs::rename(&tmp, path).map_err(io)
@@ -236,6 +240,28 @@ mod tests {
                 StudyCase { label: "Re 1000".into(), dir: "re1000".into(), args: vec![] },
             ],
         }
+    }
+
+    /// Every MPI rank writes the study file at the start; concurrent writers must not take each other's
+    /// temporary file away (they did with one shared temporary name: "No such file or directory").
+    #[test]
+    fn concurrent_saves_of_the_same_study_all_succeed() {
+        let dir = std::env::temp_dir().join(format!("mps-study-concurrent-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(STUDY_FILE);
+        std::thread::scope(|s| {
+            for _ in 0..4 {
+                s.spawn(|| {
+                    for _ in 0..200 {
+                        study().save(&path).unwrap();
+                    }
+                });
+            }
+        });
+        assert_eq!(Study::load(&path).unwrap(), study());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 1, "temporary files left behind: {left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
