@@ -166,6 +166,7 @@ struct Scratch {
     dirichlet: Vec<bool>,
     shift: Vec<DVec2>,
     wall_push: Vec<WallPush>,
+    nearest_boundary: Vec<u32>,
     velocity_gradient: Vec<DMat2>,
     order: Vec<u32>,
     permute: PermuteScratch,
@@ -210,6 +211,9 @@ impl Simulation {
         s.minimum.resize(n, 0.0);
         s.divergence.resize(n, 0.0);
         s.dirichlet.resize(n, false);
+        if sim.parameters.collision.is_some() {
+            s.nearest_boundary.resize(n, 0);
+        }
         if sim.parameters.collision.is_some_and(|c| c.penetration_limit.is_some()) {
             s.wall_push.resize(n, WallPush::default());
         }
@@ -450,8 +454,12 @@ impl Simulation {
                 &self.neighbours,
                 &self.constants,
             );
-            report.collisions =
-                collision.velocity_changes(&ops, &self.particles.velocity, &mut self.scratch.delta_velocity);
+            report.collisions = collision.velocity_changes(
+                &ops,
+                &self.particles.velocity,
+                &mut self.scratch.delta_velocity,
+                &mut self.scratch.nearest_boundary,
+            );
             let mass = p.density * self.constants.spacing * self.constants.spacing;
             for (k, &body) in self.tracked_bodies.iter().enumerate() {
                 self.collision_forces[k] = if report.collisions > 0 {
@@ -585,9 +593,7 @@ impl Simulation {
             report.extra_rebuilds += self.shift_particles(shift)?;
         }
         if let Some(collision) = p.collision.filter(|c| c.penetration_limit.is_some()) {
-            let (pushes, rebuilds) = self.guard_walls(collision)?;
-            report.wall_pushes = pushes;
-            report.extra_rebuilds += rebuilds;
+            report.wall_pushes = self.guard_walls(collision);
         }
         // Recirculation bookkeeping on the completed step (paper sections 3.2-3.3): the warm-up cap
         // u_x <= U, or the transverse reset of particles that crossed x0 during the step.
@@ -612,13 +618,9 @@ impl Simulation {
 
     /// The wall-penetration guard ([`CollisionModel::wall_penetrations`]) on the corrected state; the
     /// velocity it removes goes into the bodies' collision forces (it is part of the same safety net).
-    /// Returns the particles it moved and the extra neighbour rebuilds it needed.
-    fn guard_walls(&mut self, collision: CollisionModel) -> Result<(usize, usize), SimulationError> {
-        let mut rebuilds = 0;
-        if !self.neighbours.is_valid_for(&self.particles.position) {
-            self.rebuild_neighbours()?;
-            rebuilds += 1;
-        }
+    /// Uses the nearest boundary neighbours the step's collision pass recorded, so it needs no neighbour
+    /// walk of its own. Returns the particles it moved.
+    fn guard_walls(&mut self, collision: CollisionModel) -> usize {
         let p = &mut self.particles;
         let pushes = {
             let ops = Operators::new(&p.position, &p.kind, &self.neighbours, &self.constants);
@@ -628,10 +630,16 @@ impl Simulation {
                 depth: &p.depth,
                 models: &self.parameters.wall_models,
             };
-            collision.wall_penetrations(&ops, &boundary, &p.velocity, &mut self.scratch.wall_push)
+            collision.wall_penetrations(
+                &ops,
+                &boundary,
+                &p.velocity,
+                &self.scratch.nearest_boundary,
+                &mut self.scratch.wall_push,
+            )
         };
         if pushes == 0 {
-            return Ok((0, rebuilds));
+            return 0;
         }
         let push = &self.scratch.wall_push;
         let domain = self.domain;
@@ -650,7 +658,7 @@ impl Simulation {
             // The fluid gains `mass * du`; the body takes the reaction.
             self.collision_forces[k] -= mass / dt * taken;
         }
-        Ok((pushes, rebuilds))
+        pushes
     }
 
     /// Particle shifting with the velocity correction ([`ShiftingModel`]) on the corrected state. Returns

@@ -42,6 +42,9 @@ impl Default for CollisionModel {
     }
 }
 
+/// No boundary neighbour in [`CollisionModel::velocity_changes`]'s `nearest_boundary`.
+pub const NO_NEIGHBOUR: u32 = u32::MAX;
+
 /// What the wall-penetration guard does to one fluid particle in a step (zero when it does nothing).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallPush {
@@ -63,11 +66,17 @@ impl CollisionModel {
     /// Velocity changes of fluid particles (Jacobi-style: every pair sees the velocities before the
     /// collision). Boundary neighbours act as rigid mirrors (the impulse on the fluid particle is doubled,
     /// as in PolyMPS). Returns the changes in `delta_velocity`; the number of colliding pairs is returned.
+    ///
+    /// The same walk records, for each fluid particle, its nearest wall or dummy neighbour within
+    /// `max(distance_ratio, boundary_distance_ratio) l0` in `nearest_boundary` ([`NO_NEIGHBOUR`] if none;
+    /// ties go to the lower index): the wall guard ([`CollisionModel::wall_penetrations`]) takes the local
+    /// surface from it at the end of the step without a second neighbour walk.
     pub fn velocity_changes(
         &self,
         ops: &Operators<'_>,
         velocity: &[DVec2],
         delta_velocity: &mut [DVec2],
+        nearest_boundary: &mut [u32],
     ) -> usize {
         let limit = self.distance_ratio * ops.constants.spacing;
         let boundary_limit = self.boundary_distance_ratio * ops.constants.spacing;
@@ -75,15 +84,25 @@ impl CollisionModel {
         let e = self.restitution;
         delta_velocity
             .par_iter_mut()
+            .zip(nearest_boundary.par_iter_mut())
             .enumerate()
-            .map(|(i, du)| {
+            .map(|(i, (du, nearest))| {
                 *du = DVec2::ZERO;
+                *nearest = NO_NEIGHBOUR;
                 if ops.kinds[i] != ParticleKind::Fluid {
                     return 0;
                 }
                 let mut pairs = 0;
+                let mut nearest_distance = f64::INFINITY;
                 for nb in ops.neighbours.neighbours(i, ops.positions, reach) {
                     let fluid_pair = ops.kinds[nb.j] == ParticleKind::Fluid;
+                    if !fluid_pair
+                        && (nb.distance < nearest_distance
+                            || (nb.distance == nearest_distance && (nb.j as u32) < *nearest))
+                    {
+                        nearest_distance = nb.distance;
+                        *nearest = nb.j as u32;
+                    }
                     if nb.distance >= if fluid_pair { limit } else { boundary_limit } {
                         continue;
                     }
@@ -104,9 +123,13 @@ impl CollisionModel {
 
 impl CollisionModel {
     /// The wall-penetration guard (see [`CollisionModel::penetration_limit`]) on the state at the end of a
-    /// step: for each fluid particle, the nearest boundary particle `k` within `2 l0` gives the local surface
-    /// (its outward normal `n_k` and depth `d_k`), so the particle's height above the surface is
-    /// `s = (x_i - x_k) . n_k - d_k`. Where `s < -limit l0` the particle is moved back along `n_k` to
+    /// step: for each fluid particle, the boundary particle `k` that [`CollisionModel::velocity_changes`]
+    /// found nearest earlier in the step (`nearest_boundary`) gives the local surface (its outward normal
+    /// `n_k` and depth `d_k`), so the particle's height above the surface is
+    /// `s = (x_i - x_k) . n_k - d_k`, with the current positions. A particle more than `limit l0` below a
+    /// surface always has a wall or dummy particle within `l0 / sqrt 2` (the wall layers are a full
+    /// lattice), and the correction moves it far less than the remaining `0.85 l0 - l0 / sqrt 2` in a step,
+    /// so that neighbour is always found. Where `s < -limit l0` the particle is moved back along `n_k` to
     /// `s = -limit l0` and its velocity relative to the boundary loses its component into the wall
     /// (restitution 0). Writes one [`WallPush`] per particle into `out` and returns how many particles it
     /// moved. Deterministic (each particle is independent).
@@ -115,14 +138,15 @@ impl CollisionModel {
         ops: &Operators<'_>,
         boundary: &Boundary<'_>,
         velocity: &[DVec2],
+        nearest_boundary: &[u32],
         out: &mut [WallPush],
     ) -> usize {
         let Some(limit) = self.penetration_limit else {
             out.iter_mut().for_each(|w| *w = WallPush::default());
             return 0;
         };
-        let l0 = ops.constants.spacing;
-        let allowed = -limit * l0;
+        let allowed = -limit * ops.constants.spacing;
+        let domain = ops.neighbours.domain();
         out.par_iter_mut()
             .enumerate()
             .map(|(i, push)| {
@@ -130,27 +154,25 @@ impl CollisionModel {
                 if ops.kinds[i] != ParticleKind::Fluid {
                     return 0;
                 }
-                let nearest = ops
-                    .neighbours
-                    .neighbours(i, ops.positions, 2.0 * l0)
-                    .filter(|nb| ops.kinds[nb.j] != ParticleKind::Fluid)
-                    // Ties broken by index, so the choice does not depend on the list order.
-                    .min_by(|a, b| a.distance.total_cmp(&b.distance).then(a.j.cmp(&b.j)));
-                let Some(nb) = nearest else { return 0 };
-                let normal = boundary.normal[nb.j];
+                let k = nearest_boundary[i];
+                if k == NO_NEIGHBOUR {
+                    return 0;
+                }
+                let k = k as usize;
+                let normal = boundary.normal[k];
                 if normal == DVec2::ZERO {
                     return 0;
                 }
-                // `displacement` points from i to k.
-                let height = (-nb.displacement).dot(normal) - boundary.depth[nb.j];
+                let from_wall = domain.minimum_image(ops.positions[i] - ops.positions[k]);
+                let height = from_wall.dot(normal) - boundary.depth[k];
                 if height >= allowed {
                     return 0;
                 }
-                let into_wall = (velocity[i] - velocity[nb.j]).dot(normal).min(0.0);
+                let into_wall = (velocity[i] - velocity[k]).dot(normal).min(0.0);
                 *push = WallPush {
                     position: (allowed - height) * normal,
                     velocity: -into_wall * normal,
-                    body: boundary.body[nb.j],
+                    body: boundary.body[k],
                 };
                 1
             })
@@ -371,7 +393,15 @@ mod tests {
         let mut out = vec![WallPush::default(); x.len()];
 
         let guard = CollisionModel::default();
-        assert_eq!(guard.wall_penetrations(&ops, &boundary, &velocity, &mut out), 1);
+        let mut delta_velocity = vec![DVec2::ZERO; x.len()];
+        let mut nearest = vec![0; x.len()];
+        guard.velocity_changes(&ops, &velocity, &mut delta_velocity, &mut nearest);
+        for i in [deep, shallow] {
+            let k = nearest[i] as usize;
+            assert!(k != NO_NEIGHBOUR as usize && kind[k] == ParticleKind::Wall, "particle {i}: {k}");
+        }
+        assert!(nearest.iter().zip(&kind).all(|(&k, &t)| t == ParticleKind::Fluid || k == NO_NEIGHBOUR));
+        assert_eq!(guard.wall_penetrations(&ops, &boundary, &velocity, &nearest, &mut out), 1);
         // Back to 0.5 l0 below the surface, straight up; the velocity into the wall removed, the
         // tangential part kept; the body of the wall recorded.
         assert!((out[deep].position - DVec2::new(0.0, 0.3 * l0)).length() < 1e-12, "{:?}", out[deep]);
@@ -382,12 +412,12 @@ mod tests {
         }
         // Moving away from the wall keeps the velocity, only the position is restored.
         velocity[deep] = DVec2::new(1.0, 0.5);
-        guard.wall_penetrations(&ops, &boundary, &velocity, &mut out);
+        guard.wall_penetrations(&ops, &boundary, &velocity, &nearest, &mut out);
         assert_eq!(out[deep].velocity, DVec2::ZERO);
         assert!(out[deep].position.y > 0.0);
 
         let off = CollisionModel { penetration_limit: None, ..guard };
-        assert_eq!(off.wall_penetrations(&ops, &boundary, &velocity, &mut out), 0);
+        assert_eq!(off.wall_penetrations(&ops, &boundary, &velocity, &nearest, &mut out), 0);
         assert!(out.iter().all(|p| *p == WallPush::default()));
     }
 }

@@ -18,7 +18,7 @@ mod shifting;
 
 pub use boundary::{WallModel, boundary_velocity};
 pub use fields::{Boundary, GradientForm, Operators};
-pub use forces::{BodyForce, CollisionModel, WallPush};
+pub use forces::{BodyForce, CollisionModel, NO_NEIGHBOUR, WallPush};
 pub use mps_core::ReferenceConstants;
 pub use mps_neighbours::NeighbourList;
 pub use shifting::ShiftingModel;
