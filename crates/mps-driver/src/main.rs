@@ -353,11 +353,24 @@ fn main() -> Result<()> {
             } else {
                 println!("metrics: {}", serde_json::to_string_pretty(m)?);
             }
-            println!(
-                "outputs in {} (summary.json, series.csv, recording.mcap; forces.csv for bodies; ParaView frames with \
-                 --set output.frames_every=N)",
-                out.display()
-            );
+            // The files this run wrote, not the ones a run can write.
+            let written: Vec<&str> = [
+                "summary.json",
+                "series.csv",
+                "forces.csv",
+                "recording.mcap",
+                "particles.pvd",
+                "checkpoint.json",
+            ]
+            .into_iter()
+            .filter(|f| out.join(f).exists())
+            .collect();
+            let frames_hint = if scene.output.frames_every == 0 {
+                " (ParaView frames with --set output.frames_every=N)"
+            } else {
+                ""
+            };
+            println!("outputs in {}: {}{frames_hint}", out.display(), written.join(", "));
             exit_with(&summary.status)
         }
         Command::Analyse { dir } => {
