@@ -63,11 +63,21 @@ enum Task {
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
-enum Geometry {
+pub(crate) enum Geometry {
     /// The seed paper's closed channel (blockage 0.238).
     Paper,
     /// The low-blockage tunnel (blockage 0.1).
     Open,
+}
+
+impl Geometry {
+    /// The scene's spelling (`setup.tunnel=...`).
+    pub(crate) fn scene_name(self) -> &'static str {
+        match self {
+            Geometry::Paper => "Paper",
+            Geometry::Open => "Open",
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -163,10 +173,7 @@ fn sweep(args: SweepArgs) -> Result<()> {
         vec![50.0, 100.0, 200.0, 500.0, 1000.0, 5000.0, 10000.0, 50000.0, 100000.0]
     };
     let end = args.end.unwrap_or(if args.quick { 25.0 } else { 33.0 });
-    let geometry = match args.geometry {
-        Geometry::Paper => "Paper",
-        Geometry::Open => "Open",
-    };
+    let geometry = args.geometry.scene_name();
     let out = runner::results_folder(
         args.out.as_deref(),
         &format!("results/sweep/{}-d{}", geometry.to_lowercase(), resolution),

@@ -49,7 +49,7 @@ pub struct StabilityArgs {
     /// Tunnels of the extreme runs (default both), e.g. `--tunnels open` to add the open tunnel at a
     /// resolution whose paper-tunnel pair the sweep already ran.
     #[arg(long, num_args = 1.., value_delimiter = ',', value_enum)]
-    tunnels: Vec<TunnelArg>,
+    tunnels: Vec<crate::Geometry>,
     #[command(flatten)]
     batch: crate::runner::BatchArgs,
     #[command(flatten)]
@@ -57,25 +57,6 @@ pub struct StabilityArgs {
     /// Results folder (default results/stability, or results/stability-quick).
     #[arg(long)]
     out: Option<PathBuf>,
-}
-
-/// A tunnel geometry on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum TunnelArg {
-    /// The paper's tunnel (Table 3).
-    Paper,
-    /// The open (low-blockage) tunnel.
-    Open,
-}
-
-impl TunnelArg {
-    /// The scene's spelling (`setup.tunnel=...`).
-    fn scene_name(self) -> &'static str {
-        match self {
-            TunnelArg::Paper => "Paper",
-            TunnelArg::Open => "Open",
-        }
-    }
 }
 
 /// The settings that fix the case list (stored in study.ron, so that collect can rebuild it).

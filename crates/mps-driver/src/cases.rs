@@ -887,7 +887,7 @@ fn conditioner_force(sim: &Simulation) -> f64 {
         return 0.0;
     }
     let p = &sim.particles;
-    let mass = sim.parameters.density * sim.constants.spacing * sim.constants.spacing;
+    let mass = sim.particle_mass();
     mps_core::deterministic_sum(p.len(), |i| {
         if p.kind[i] != ParticleKind::Fluid {
             return 0.0;

@@ -460,7 +460,7 @@ impl Simulation {
                 &mut self.scratch.delta_velocity,
                 &mut self.scratch.nearest_boundary,
             );
-            let mass = p.density * self.constants.spacing * self.constants.spacing;
+            let mass = self.particle_mass();
             for (k, &body) in self.tracked_bodies.iter().enumerate() {
                 self.collision_forces[k] = if report.collisions > 0 {
                     mass / dt
@@ -649,7 +649,7 @@ impl Simulation {
                 *u += push[i].velocity;
             }
         });
-        let mass = self.parameters.density * self.constants.spacing * self.constants.spacing;
+        let mass = self.particle_mass();
         let dt = self.parameters.dt;
         for (k, &body) in self.tracked_bodies.iter().enumerate() {
             let taken = mps_core::deterministic_sum(push.len(), |i| {
@@ -747,10 +747,15 @@ impl Simulation {
         Ok(max_speed)
     }
 
+    /// Mass of one particle per unit span (kg/m), `rho l0^2`.
+    pub fn particle_mass(&self) -> f64 {
+        self.parameters.density * self.constants.spacing * self.constants.spacing
+    }
+
     /// Kinetic energy of the fluid per unit span (J/m), `sum 1/2 rho l0^2 |u|^2`.
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.particles;
-        let m = self.parameters.density * self.constants.spacing * self.constants.spacing;
+        let m = self.particle_mass();
         mps_core::deterministic_sum(p.len(), |i| {
             if p.kind[i] == ParticleKind::Fluid { 0.5 * m * p.velocity[i].length_squared() } else { 0.0 }
         })
