@@ -263,8 +263,7 @@ fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
             num(&s["wall_seconds"]),
             status.replace(',', ";"),
             m["shedding_cycles"].as_f64().map_or(String::new(), |c| format!("{c:.1}")),
-            // Blank for runs of builds before the wall-penetration guard.
-            s["wall_pushes"].as_u64().map_or(String::new(), |n| n.to_string()),
+            runner::wall_pushes_cell(&s),
             {
                 let series = std::fs::read_to_string(case.dir.join("series.csv")).unwrap_or_default();
                 let inv = stability::invariants(&s, &series, resolution);

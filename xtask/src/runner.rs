@@ -98,6 +98,12 @@ pub fn read_summary(dir: &Path) -> Option<Value> {
 
 pub use mps_driver::study::status_of;
 
+/// A run's wall-guard move count (`wall_pushes` in `summary.json`) as a table cell; blank for summaries of
+/// builds before the wall-penetration guard, which did not record it.
+pub fn wall_pushes_cell(summary: &Value) -> String {
+    summary["wall_pushes"].as_u64().map_or(String::new(), |n| n.to_string())
+}
+
 /// Latest progress of a running case.
 #[derive(Clone, Default)]
 struct Shown {

@@ -291,12 +291,14 @@ pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
     let metric = |s: &Option<Value>, k: &str| s.as_ref().and_then(|s| s["metrics"][k].as_f64());
     let (st0, cd0) = (metric(&default, "strouhal"), metric(&default, "cd_mean"));
     let mut csv = String::from(
-        "group,case,setting,particles,steps,wall_seconds,steps_per_second,strouhal,cd_mean,cl_rms,strouhal_change,cd_change,density_min,density_max,energy_max_ratio,lost,inside_body,verdict\n",
+        "group,case,setting,particles,steps,wall_seconds,steps_per_second,strouhal,cd_mean,cl_rms,strouhal_change,cd_change,density_min,density_max,energy_max_ratio,lost,inside_body,wall_pushes,verdict\n",
     );
     let mut md = format!(
         "Invariants over every step: status ok, no fluid particle lost or inside the body, mean number \
          density within 1 +- {DENSITY_BAND}, kinetic energy below {ENERGY_BOUND} x the uniform stream's. \
-         Changes are relative to the `default` model run.\n\n| group | case | setting | particles | steps | wall s | steps/s | St | Cd | Cl rms | St change | Cd change | n/n0 min-max | KE / uniform max | verdict |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---|\n"
+         Wall pushes counts the moves of the wall-penetration guard (`collision.penetration_limit`): \
+         a run can hold every invariant and still have needed the safety net. \
+         Changes are relative to the `default` model run.\n\n| group | case | setting | particles | steps | wall s | steps/s | St | Cd | Cl rms | St change | Cd change | n/n0 min-max | KE / uniform max | wall pushes | verdict |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|\n"
     );
     let mut problems = Vec::new();
     for c in &study {
@@ -319,6 +321,7 @@ pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
             problems.push(format!("{}: {verdict}", c.run.label));
         }
         let (st, cd) = (metric(&summary, "strouhal"), metric(&summary, "cd_mean"));
+        let wall_pushes = crate::runner::wall_pushes_cell(s);
         let fields = [
             c.group.to_string(),
             c.run.label.clone(),
@@ -334,6 +337,7 @@ pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
             change(cd, cd0),
             format!("{:.4}-{:.4}", inv.density_min, inv.density_max),
             format!("{:.3}", inv.energy_max_ratio),
+            wall_pushes.clone(),
             verdict.replace(',', ";"),
         ];
         let csv_fields: Vec<String> = fields[..12]
@@ -345,7 +349,8 @@ pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
                 format!("{:.4}", inv.energy_max_ratio),
                 inv.lost.to_string(),
                 inv.inside_body.to_string(),
-                fields[14].clone(),
+                wall_pushes,
+                fields[15].clone(),
             ])
             .collect();
         let _ = writeln!(csv, "{}", csv_fields.join(","));
@@ -394,6 +399,42 @@ mod tests {
         }
         let nan = format!("{header}\n1,0.004,NaN,1.0,10\n");
         assert!(invariants(&summary("ok", 1000, 1000, 0), &nan, 10.0).failures[0].contains("non-finite"));
+    }
+
+    /// The tables carry the guard's count from summary.json, so a run that needed the safety net shows it.
+    #[test]
+    fn tables_show_each_runs_wall_pushes() {
+        let preset = Preset {
+            models_end: None,
+            extremes_end: 33.0,
+            analysis_start: None,
+            resolutions: vec![10.0],
+            tunnels: vec!["Paper".into()],
+        };
+        let out = std::env::temp_dir().join(format!("stability-tables-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let list = cases(&preset, &out);
+        let series =
+            "step,time,kinetic_energy,mean_density_ratio,pressure_iterations\n1,0.004,40000,1.001,10\n";
+        for (c, pushes) in list.iter().zip([Some(27), None]) {
+            let mut s = summary("ok", 1000, 1000, 0);
+            if let Some(n) = pushes {
+                s["wall_pushes"] = n.into();
+            }
+            std::fs::create_dir_all(&c.run.dir).unwrap();
+            std::fs::write(c.run.dir.join("summary.json"), s.to_string()).unwrap();
+            std::fs::write(c.run.dir.join("series.csv"), series).unwrap();
+        }
+        collect(&out, &preset).unwrap();
+        let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
+        let md = std::fs::read_to_string(out.join("stability.md")).unwrap();
+        std::fs::remove_dir_all(&out).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let column = header.iter().position(|h| *h == "wall_pushes").expect("wall_pushes column");
+        let cells: Vec<String> =
+            csv.lines().skip(1).map(|l| l.split(',').nth(column).unwrap().to_string()).collect();
+        assert_eq!(cells, ["27", ""], "{csv}");
+        assert!(md.contains("| wall pushes |") && md.contains("| 27 | ok |"), "{md}");
     }
 
     #[test]
