@@ -69,11 +69,18 @@ fn hydrostatic_bottom_pressure_matches_rho_g_h() {
     // rho g (H + l0/2) at the bottom wall layer, time-averaged over the 2 s after settling. The bound
     // is 5 % (the prototype gave +2-3 %: the free-surface particles at P = 0 sit half a spacing below the
     // nominal surface, and the relaxed source lets the column compress by ~1 %).
-    let s = run_case("hydrostatic", &[], "hydrostatic");
-    assert_eq!(s["status"], "ok", "{s}");
-    let e = metric(&s, "bottom_pressure_error");
-    assert!(e.abs() < 0.05, "bottom pressure error {e}");
-    assert!(metric(&s, "samples") >= 1000.0, "fewer than 1 s of samples");
+    // The same bound with the dummies' extrapolated pressure in the gradient (`pressure.dummy_pressure`),
+    // the one wall treatment that adds the hydrostatic term rho g . r itself: measured +1.8 % without it and
+    // +1.1 % with it.
+    for (overrides, out) in
+        [(&[][..], "hydrostatic"), (&["pressure.dummy_pressure=true"][..], "hydrostatic-dummy")]
+    {
+        let s = run_case("hydrostatic", overrides, out);
+        assert_eq!(s["status"], "ok", "{out}: {s}");
+        let e = metric(&s, "bottom_pressure_error");
+        assert!(e.abs() < 0.05, "{out}: bottom pressure error {e}");
+        assert!(metric(&s, "samples") >= 1000.0, "{out}: fewer than 1 s of samples");
+    }
 }
 
 #[test]

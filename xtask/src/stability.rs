@@ -82,7 +82,7 @@ pub struct StabilityCase {
 }
 
 /// The stabilising-model variants: label, description and overrides.
-const MODELS: [(&str, &str, &[&str]); 8] = [
+const MODELS: [(&str, &str, &[&str]); 9] = [
     ("default", "product defaults: Density source 0.075, collision on, no shifting", &[]),
     ("shifting", "Xu shifting 0.04 with the velocity correction", &["shifting=Some(())"]),
     (
@@ -93,6 +93,11 @@ const MODELS: [(&str, &str, &[&str]); 8] = [
     ("mixed source", "divergence source + 5 % density source", &["pressure.source=Mixed(relaxation: 0.05)"]),
     ("corrected Laplacian", "corrected viscous Laplacian", &["corrected_laplacian=true"]),
     ("no collision", "collision safety net off", &["collision=None"]),
+    (
+        "dummy pressure",
+        "dummy wall layers carry an extrapolated pressure in the gradient",
+        &["pressure.dummy_pressure=true"],
+    ),
     ("adaptive dt", "Courant 0.2 / diffusion 0.1 adaptive step", &["time.adaptive=Some(())"]),
     (
         "Taylor-Green set",

@@ -183,6 +183,13 @@ pub struct PressureModel {
     /// Clamp negative pressures to zero after the solve (free-surface practice). Default false: in a
     /// submerged flow vortex cores go below the reference.
     pub clamp_negative: bool,
+    /// Give the dummy wall layers a pressure in the gradient, extrapolated after each solve from the fluid
+    /// and first-layer wall particles around each, plus the hydrostatic part of `body_acceleration`
+    /// (PolyMPS). A fluid particle that slips below the first wall layer is then pushed back out by the
+    /// pressure rather than deeper in (the failure behind the wall-penetration guard). The Poisson equation
+    /// is unchanged: dummies are not unknowns. Default false (the paper and `mps.c`: dummies carry no
+    /// pressure).
+    pub dummy_pressure: bool,
     /// Linear solver.
     pub solver: SolverSettings,
 }
@@ -195,6 +202,7 @@ impl Default for PressureModel {
             gradient: GradientForm::default(),
             corrected_gradient: false,
             clamp_negative: false,
+            dummy_pressure: false,
             solver: SolverSettings::default(),
         }
     }

@@ -162,6 +162,8 @@ struct Scratch {
     delta_velocity: Vec<DVec2>,
     old_positions: Vec<DVec2>,
     minimum: Vec<f64>,
+    /// The pressure field with the dummies' extrapolated values, swapped with the particles' pressure.
+    dummy_pressure: Vec<f64>,
     divergence: Vec<f64>,
     dirichlet: Vec<bool>,
     shift: Vec<DVec2>,
@@ -211,6 +213,9 @@ impl Simulation {
         s.minimum.resize(n, 0.0);
         s.divergence.resize(n, 0.0);
         s.dirichlet.resize(n, false);
+        if sim.parameters.pressure.dummy_pressure {
+            s.dummy_pressure.resize(n, 0.0);
+        }
         if sim.parameters.collision.is_some() {
             s.nearest_boundary.resize(n, 0);
         }
@@ -559,7 +564,17 @@ impl Simulation {
                 &self.particles.kind,
                 &self.neighbours,
                 &self.constants,
-            );
+            )
+            .with_dummy_pressure(p.pressure.dummy_pressure);
+            if p.pressure.dummy_pressure {
+                ops.dummy_pressure(
+                    &self.particles.pressure,
+                    p.density,
+                    p.body_acceleration,
+                    &mut self.scratch.dummy_pressure,
+                );
+                std::mem::swap(&mut self.particles.pressure, &mut self.scratch.dummy_pressure);
+            }
             let form = p.pressure.gradient;
             if form == GradientForm::MinimumPressure {
                 ops.minimum_pressure(&self.particles.pressure, &mut self.scratch.minimum);

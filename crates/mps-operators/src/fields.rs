@@ -34,6 +34,10 @@ pub struct Operators<'a> {
     pub neighbours: &'a NeighbourList,
     /// Reference constants of the initial lattice.
     pub constants: &'a ReferenceConstants,
+    /// Whether dummy particles carry pressure in [`Operators::minimum_pressure`] and
+    /// [`Operators::pressure_gradient`] (values from [`Operators::dummy_pressure`]). Off unless
+    /// [`Operators::with_dummy_pressure`] turns it on: the paper and `mps.c` leave dummies out.
+    pub dummies_carry_pressure: bool,
 }
 
 impl<'a> Operators<'a> {
@@ -45,7 +49,47 @@ impl<'a> Operators<'a> {
         constants: &'a ReferenceConstants,
     ) -> Self {
         debug_assert_eq!(positions.len(), kinds.len());
-        Self { positions, kinds, neighbours, constants }
+        Self { positions, kinds, neighbours, constants, dummies_carry_pressure: false }
+    }
+
+    /// The same operators with the dummy layers carrying pressure in the pressure gradient (`on`).
+    pub fn with_dummy_pressure(self, on: bool) -> Self {
+        Self { dummies_carry_pressure: on, ..self }
+    }
+
+    /// Whether neighbours of this kind take part in the pressure gradient.
+    #[inline]
+    fn carries_pressure(&self, kind: ParticleKind) -> bool {
+        self.dummies_carry_pressure || kind.has_pressure()
+    }
+
+    /// Pressure of the dummy layers, extrapolated from the pressure unknowns (fluid and first wall layer)
+    /// around each within the gradient radius, with the hydrostatic part of the body acceleration `g`:
+    /// `P_d = sum_j (P_j + rho g . (r_d - r_j)) w_dj / sum_j w_dj` (PolyMPS
+    /// `extrapolatePressParticlesWallDummy`). `out` gets this for dummies and `pressure` for every other
+    /// particle. A dummy with no pressure unknown in reach gets 0; no fluid particle's gradient reaches it
+    /// either (the neighbour relation is symmetric).
+    ///
+    /// Why: without it, a fluid particle that slips below the first wall layer only has pressure-carrying
+    /// neighbours above it, so the pressure gradient pushes it deeper into the wall.
+    pub fn dummy_pressure(&self, pressure: &[f64], density: f64, g: DVec2, out: &mut [f64]) {
+        let re = self.constants.gradient_radius;
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            if self.kinds[i] != ParticleKind::Dummy {
+                *o = pressure[i];
+                return;
+            }
+            let (mut sum, mut weights) = (0.0, 0.0);
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                if self.kinds[nb.j].has_pressure() {
+                    let w = weight(nb.distance, re);
+                    // nb.displacement = r_j - r_d.
+                    sum += w * (pressure[nb.j] - density * g.dot(nb.displacement));
+                    weights += w;
+                }
+            }
+            *o = if weights > 0.0 { sum / weights } else { 0.0 };
+        });
     }
 
     /// Particle number density, Eq. 4, with the number-density radius, for every particle (all kinds take
@@ -80,7 +124,8 @@ impl<'a> Operators<'a> {
     }
 
     /// `P_hat_i`: the minimum pressure over particle `i` and its pressure-carrying neighbours (fluid and
-    /// wall, not dummy) within the gradient radius. Zero for dummies.
+    /// wall; dummies too with [`Operators::with_dummy_pressure`]) within the gradient radius. Zero for
+    /// dummies.
     pub fn minimum_pressure(&self, pressure: &[f64], out: &mut [f64]) {
         let re = self.constants.gradient_radius;
         out.par_iter_mut().enumerate().for_each(|(i, m)| {
@@ -90,7 +135,7 @@ impl<'a> Operators<'a> {
             }
             let mut min = pressure[i];
             for nb in self.neighbours.neighbours(i, self.positions, re) {
-                if self.kinds[nb.j].has_pressure() {
+                if self.carries_pressure(self.kinds[nb.j]) {
                     min = min.min(pressure[nb.j]);
                 }
             }
@@ -98,8 +143,8 @@ impl<'a> Operators<'a> {
         });
     }
 
-    /// Pressure gradient on fluid particles (zero elsewhere), Eq. 5 with the pair form `form`; dummies do not
-    /// take part (they carry no pressure). `minimum` is [`Operators::minimum_pressure`] of `pressure`
+    /// Pressure gradient on fluid particles (zero elsewhere), Eq. 5 with the pair form `form`; dummies take
+    /// part only with [`Operators::with_dummy_pressure`] (in the paper they carry no pressure). `minimum` is [`Operators::minimum_pressure`] of `pressure`
     /// (ignored unless `form` is [`GradientForm::MinimumPressure`]).
     ///
     /// `corrected`: multiply by the corrective matrix `C_i = [(d/n0) sum_j w r_ij (x) r_ij / |r_ij|^2]^-1`
@@ -126,7 +171,7 @@ impl<'a> Operators<'a> {
             let mut moment = DMat2::ZERO;
             let mut count = 0;
             for nb in self.neighbours.neighbours(i, self.positions, re) {
-                if !self.kinds[nb.j].has_pressure() {
+                if !self.carries_pressure(self.kinds[nb.j]) {
                     continue;
                 }
                 let pair = pair_pressure(form, pressure[i], pressure[nb.j], minimum[i]);

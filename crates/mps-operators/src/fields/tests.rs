@@ -209,3 +209,50 @@ fn wall_models_mirror_as_documented() {
     let slip = boundary_velocity(WallModel::FreeSlip, fluid, DVec2::ZERO, disp, normal, 0.5);
     assert!((slip - DVec2::new(2.0, -0.5)).length() < 1e-14);
 }
+
+/// Hydrostatic pressure over a flat wall (two dummy rows, one wall row, fluid above): the exact gradient is
+/// rho g everywhere. The first fluid row reaches the first dummy row (at 2 l0, weight 0.05 with the 2.1 l0
+/// radius), so with dummies left out (the paper) its gradient misses those pairs: 1.5 % low; with the extrapolated dummy pressure, which is exact for a hydrostatic
+/// field, the lattice sum is whole again and the gradient exact to round-off.
+#[test]
+fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall() {
+    let l0 = 0.1;
+    let mut l = lattice(24, 16, l0, [true, false]);
+    let row = |p: DVec2| (p.y / l0 - 0.5).round() as usize;
+    for (k, p) in l.kinds.iter_mut().zip(&l.positions) {
+        *k = match row(*p) {
+            0 | 1 => ParticleKind::Dummy,
+            2 => ParticleKind::Wall,
+            _ => ParticleKind::Fluid,
+        };
+    }
+    let (density, g) = (1000.0, DVec2::new(0.0, -9.81));
+    let slope = density * g;
+    let exact: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + 1e5).collect();
+    let solved: Vec<f64> =
+        exact.iter().zip(&l.kinds).map(|(&p, k)| if k.has_pressure() { p } else { 0.0 }).collect();
+    let first_rows: Vec<usize> =
+        (0..l.positions.len()).filter(|&i| matches!(row(l.positions[i]), 3 | 4)).collect();
+    let mut min = vec![0.0; solved.len()];
+    let mut grad = vec![DVec2::ZERO; solved.len()];
+    let worst = |grad: &[DVec2]| first_rows.iter().map(|&i| (grad[i] - slope).length()).fold(0.0, f64::max);
+
+    let paper = l.ops();
+    paper.minimum_pressure(&solved, &mut min);
+    paper.pressure_gradient(&solved, &min, GradientForm::Difference, false, &mut grad);
+    let without = worst(&grad);
+    assert!(without > 0.01 * slope.length(), "dummies left out, error only {without}");
+
+    let ops = l.ops().with_dummy_pressure(true);
+    let mut extrapolated = vec![0.0; solved.len()];
+    ops.dummy_pressure(&solved, density, g, &mut extrapolated);
+    for (i, (&p, &e)) in extrapolated.iter().zip(&exact).enumerate() {
+        assert!((p - e).abs() < 1e-9 * e, "particle {i} ({:?}): {p} vs {e}", l.kinds[i]);
+    }
+    for form in [GradientForm::Difference, GradientForm::MinimumPressure] {
+        ops.minimum_pressure(&extrapolated, &mut min);
+        ops.pressure_gradient(&extrapolated, &min, form, false, &mut grad);
+        let with = worst(&grad);
+        assert!(with < 1e-6 * slope.length(), "{form:?}: error {with}");
+    }
+}
