@@ -263,6 +263,23 @@ fn both_ends_of_the_reynolds_range_hold_the_invariants() {
 }
 
 #[test]
+fn dummy_pressure_keeps_fluid_out_of_the_body_without_the_collision_net() {
+    // The paper cylinder at Re 100, D/dp 10, with the collision net off (docs/validation.md, stability
+    // section). With the paper's wall the dummies carry no pressure, a fluid particle is driven into the body
+    // and the run blows up at step 772 (t = 3.09 s); with their extrapolated pressure in the gradient the
+    // same run held every invariant to 25 s. 5 s covers the failure point and the end of the warm-up.
+    let common = ["collision=None", "time.end=5.0", "output.recording=false"];
+    let paper = run_case("cylinder", &common, "no-net-paper-wall");
+    let status = paper["status"].as_str().unwrap();
+    assert!(status.starts_with("error:") && status.contains("step"), "the paper's wall survived: {status}");
+    let s = run_case("cylinder", &[&common[..], &["pressure.dummy_pressure=true"]].concat(), "no-net-dummy");
+    assert_eq!(s["status"], "ok", "{}", s["status"]);
+    assert_eq!(metric(&s, "fluid_inside_body"), 0.0);
+    assert_eq!(s["metrics"]["fluid_particles_final"], s["particles"]["fluid"]);
+    assert!((metric(&s, "mean_density_ratio") - 1.0).abs() < 0.06);
+}
+
+#[test]
 fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
     // 2000 steps at U = 3 m/s through an 8 m period: every particle is re-injected at the inlet several
     // times. Nothing may be lost, nothing may enter the body, and forces.csv has one row a step.
