@@ -4,8 +4,9 @@
 //! evaluate per-particle fields: the particle number density (Eq. 4), gradients (Eq. 5, with the
 //! minimum-pressure and symmetric forms), the divergence, the Laplacian (Eq. 6 with the lattice `lambda` of
 //! Eq. 7), the viscous term with its wall-velocity models, the collision safety net and the body-force pair
-//! reactions, the corrective matrix (Khayyer & Gotoh 2011) for consistent gradients, the vorticity, and the
-//! particle-shifting direction (Xu et al. 2009, [`ShiftingModel`]). Every per-particle loop is a rayon loop writing into a caller-owned buffer, so nothing here
+//! reactions, the corrective matrix (Khayyer & Gotoh 2011) for consistent gradients, the vorticity, the
+//! particle-shifting direction (Xu et al. 2009, [`ShiftingModel`]), and the optional extrapolated pressure of
+//! the dummy wall layers (PolyMPS) for the gradient. Every per-particle loop is a rayon loop writing into a caller-owned buffer, so nothing here
 //! allocates in the time loop.
 //! What it is not for: assembling or solving the pressure system (`mps-pressure`), advancing time (the
 //! driver), or periodic bookkeeping (the neighbour list hands back minimum-image displacements, so the
