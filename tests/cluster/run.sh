@@ -19,7 +19,8 @@ need=()
 command -v sbatch >/dev/null || need+=(slurm-wlm slurmctld slurmd slurm-client)
 command -v munged >/dev/null || need+=(munge)
 command -v mpirun >/dev/null || need+=(openmpi-bin libopenmpi-dev)
-[ -e /usr/lib/llvm-14/lib/libclang.so ] || ls /usr/lib/x86_64-linux-gnu/libclang-*.so* >/dev/null 2>&1 ||
+# libclang itself (bindgen needs it), not libclang-cpp, which some machines carry without it.
+ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/x86_64-linux-gnu/libclang-[0-9]*.so* >/dev/null 2>&1 ||
   need+=(libclang-dev clang)
 command -v pkg-config >/dev/null || need+=(pkg-config)
 if [ ${#need[@]} -gt 0 ]; then
