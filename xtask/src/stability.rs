@@ -355,7 +355,7 @@ pub fn collect(out: &Path, preset: &Preset) -> Result<()> {
                 inv.lost.to_string(),
                 inv.inside_body.to_string(),
                 wall_pushes,
-                fields[15].clone(),
+                verdict.replace(',', ";"),
             ])
             .collect();
         let _ = writeln!(csv, "{}", csv_fields.join(","));

@@ -212,8 +212,9 @@ fn wall_models_mirror_as_documented() {
 
 /// Hydrostatic pressure over a flat wall (two dummy rows, one wall row, fluid above): the exact gradient is
 /// rho g everywhere. The first fluid row reaches the first dummy row (at 2 l0, weight 0.05 with the 2.1 l0
-/// radius), so with dummies left out (the paper) its gradient misses those pairs: 1.5 % low; with the extrapolated dummy pressure, which is exact for a hydrostatic
-/// field, the lattice sum is whole again and the gradient exact to round-off.
+/// radius), so with dummies left out (the paper) its gradient misses those pairs: 1.5 % low. With the
+/// extrapolated dummy pressure, which is exact for a hydrostatic field, the lattice sum is whole again and
+/// the gradient exact to round-off.
 #[test]
 fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall() {
     let l0 = 0.1;
