@@ -28,6 +28,7 @@ mod mpi_launch;
 mod plot;
 mod render;
 mod runner;
+mod scenes;
 mod stability;
 mod tables;
 
@@ -59,6 +60,13 @@ enum Task {
     Collect {
         /// The study's results folder (the one holding study.ron).
         dir: PathBuf,
+    },
+    /// Regenerate the scene reference docs/scenes.md (and the field comments of `mps-driver scene
+    /// --print-default`) from the doc comments and serde attributes of the scene types.
+    Scenes {
+        /// Only check that both files are up to date (exit 1 if not).
+        #[arg(long)]
+        check: bool,
     },
 }
 
@@ -123,6 +131,7 @@ fn main() -> Result<()> {
         Task::Convergence(args) => convergence::convergence(args),
         Task::Stability(args) => stability::stability(args),
         Task::Collect { dir } => collect_study(&dir),
+        Task::Scenes { check } => scenes::scenes(check),
     }
 }
 

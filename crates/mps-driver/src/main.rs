@@ -2,18 +2,21 @@
 //! cylinder at Re = 100, D/dp = 10, in the paper's tunnel).
 
 use anyhow::{Context, Result};
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
 use mps_driver::scene::Setup;
 use mps_driver::{Progress, ProgressSink, RunOptions, Scene, Status, run};
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The default scene, compiled in so that `cargo run -p mps-driver` needs no arguments.
-const DEFAULT_SCENE: &str = include_str!("../../../cases/cylinder.ron");
+mod template;
+
+/// `--version`: the crate version and the commit it was built from (`MPS_GIT_COMMIT`, see build.rs).
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("MPS_GIT_COMMIT"), ")");
 
 #[derive(Parser)]
-#[command(name = "mps-driver", version, about = "MPS particle simulation of flows around bodies")]
+#[command(name = "mps-driver", version = VERSION, about = "MPS particle simulation of flows around bodies")]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -22,36 +25,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene.
-    Run {
-        #[command(flatten)]
-        scene: SceneArgs,
-        /// Output folder (default results/NAME).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress output (same as --progress none).
-        #[arg(long)]
-        quiet: bool,
-        /// Progress display on stderr: `bar` (default on a terminal), `lines` (a line every 10 s; default
-        /// otherwise), `json` (one JSON object a second: step, steps_total, time, steps_per_second,
-        /// eta_seconds, pcg_iterations, done) or `none`.
-        #[arg(long, value_enum)]
-        progress: Option<ProgressMode>,
-        /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
-        /// DIR/scene.ron; SCENE and the overrides must not be given).
-        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
-        resume: Option<PathBuf>,
-        /// With --resume: a new end time (s), to extend a finished run.
-        #[arg(long, requires = "resume")]
-        end: Option<f64>,
-        /// Replace the run the --out folder holds (its outputs are deleted first); without it such a folder
-        /// is refused.
-        #[arg(long, conflicts_with = "resume")]
-        force: bool,
-        /// With --resume: continue although DIR/scene.ron differs from the scene the checkpoint was written
-        /// for (a deliberate change; the summary records it).
-        #[arg(long, requires = "resume")]
-        force_scene: bool,
-    },
+    Run(RunArgs),
     /// Recompute a cylinder run's force analysis from its folder (scene.ron and forces.csv) and write
     /// analysis.json there; the run's summary.json is left as it was.
     Analyse {
@@ -83,6 +57,59 @@ enum Command {
         #[arg(long, value_enum)]
         progress: Option<ProgressMode>,
     },
+    /// Print a scene to start a new one from (every field of the RON scene format is documented in
+    /// docs/scenes.md).
+    Scene {
+        /// Print the complete scene of a case, every field written out (defaults filled in) with a comment
+        /// above each: `mps-driver scene --print-default cylinder > my.ron`.
+        #[arg(long, value_enum, value_name = "CASE")]
+        print_default: template::Case,
+    },
+    /// Print a shell completion script: `mps-driver completions bash > ~/.local/share/bash-completion/
+    /// completions/mps-driver` (zsh: a file `_mps-driver` in a folder of `$fpath`; fish:
+    /// `~/.config/fish/completions/mps-driver.fish`).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+}
+
+/// The arguments of `mps-driver run` (also what `mps-driver` alone runs: the default scene).
+#[derive(Args, Default)]
+struct RunArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Output folder (default results/NAME).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress output (same as --progress none).
+    #[arg(long)]
+    quiet: bool,
+    /// Progress display on stderr: `bar` (default on a terminal), `lines` (a line every 10 s; default
+    /// otherwise), `json` (one JSON object a second: step, steps_total, time, steps_per_second,
+    /// eta_seconds, pcg_iterations, done) or `none`.
+    #[arg(long, value_enum)]
+    progress: Option<ProgressMode>,
+    /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
+    /// DIR/scene.ron; SCENE and the overrides must not be given).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
+    resume: Option<PathBuf>,
+    /// With --resume: a new end time (s), to extend a finished run.
+    #[arg(long, requires = "resume")]
+    end: Option<f64>,
+    /// Replace the run the --out folder holds (its outputs are deleted first); without it such a folder
+    /// is refused.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// With --resume: continue although DIR/scene.ron differs from the scene the checkpoint was written
+    /// for (a deliberate change; the summary records it).
+    #[arg(long, requires = "resume")]
+    force_scene: bool,
+    /// For scripts: print the run's summary.json on stdout at the end and nothing else there (the
+    /// human-readable report goes to stderr with the progress).
+    #[arg(long)]
+    json: bool,
 }
 
 /// The scene arguments of a study case, parsed as `mps-driver run` would.
@@ -160,7 +187,7 @@ fn progress_sink(mode: ProgressMode, name: &str) -> Option<ProgressSink> {
     }
 }
 
-#[derive(Args)]
+#[derive(Args, Default)]
 struct SceneArgs {
     /// Scene file (RON); the embedded default cylinder scene if left out.
     scene: Option<PathBuf>,
@@ -183,7 +210,8 @@ impl SceneArgs {
     fn load(&self) -> Result<Scene> {
         let mut scene = match &self.scene {
             Some(path) => Scene::load(path)?,
-            None => Scene::from_ron(DEFAULT_SCENE, "cases/cylinder.ron (embedded)")?,
+            // The default scene, compiled in so that `cargo run -p mps-driver` needs no arguments.
+            None => template::Case::Cylinder.scene()?,
         };
         // `--reynolds` sets the viscosity and `--resolution` the spacing: a `--set` of the same field would
         // silently win (Re = 6 instead of 100), so both together are refused.
@@ -325,107 +353,113 @@ fn study(file: &std::path::Path, index: Option<usize>, force: bool, mode: Progre
     exit_with(&summary.status)
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
-    let command = cli.command.unwrap_or(Command::Run {
-        scene: SceneArgs { scene: None, set: Vec::new(), reynolds: None, resolution: None, max_memory: None },
-        out: None,
-        quiet: false,
-        progress: None,
-        resume: None,
-        end: None,
-        force: false,
-        force_scene: false,
-    });
-    match command {
-        Command::Study { file, index, force, progress } => {
-            study(&file, index, force, progress.unwrap_or(ProgressMode::Bar))
+/// `mps-driver run`: a fresh run, or with `--resume` the continuation of one.
+fn run_command(args: RunArgs) -> Result<()> {
+    let mode = if args.quiet { ProgressMode::None } else { args.progress.unwrap_or(ProgressMode::Bar) };
+    // With --json stdout carries the summary only; the report goes where the progress goes.
+    let mut report: Box<dyn Write> =
+        if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) };
+    let options = |name: &str| -> Result<RunOptions> {
+        Ok(RunOptions {
+            progress: progress_sink(mode, name),
+            interrupt: Some(interrupt_flag()?),
+            force: args.force,
+            force_scene: args.force_scene,
+            max_memory_mb: args.scene.max_memory,
+        })
+    };
+    let (summary, out) = if let Some(dir) = &args.resume {
+        anyhow::ensure!(args.scene.scene.is_none(), "--resume takes the scene from DIR/scene.ron: give no SCENE");
+        let name = dir.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
+        let summary = mps_driver::run::resume(dir, args.end, &options(&name)?)?;
+        writeln!(
+            report,
+            "{}: status {}, {} steps, {:.2} s simulated; outputs in {}",
+            summary.scene,
+            summary.status,
+            summary.steps,
+            summary.simulated_time,
+            dir.display()
+        )?;
+        (summary, dir.clone())
+    } else {
+        let scene = args.scene.load()?;
+        scene.check()?;
+        let out = args.out.clone().unwrap_or_else(|| mps_driver::run::default_out(&scene));
+        let summary = run(&scene, &out, &options(&scene.name)?)
+            .with_context(|| format!("run of {} failed", scene.name))?;
+        report_run(&mut report, &scene, &summary, &out)?;
+        (summary, out)
+    };
+    if args.json {
+        let path = out.join("summary.json");
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let mut stdout = std::io::stdout().lock();
+        stdout.write_all(text.as_bytes())?;
+        if !text.ends_with('\n') {
+            writeln!(stdout)?;
         }
-        Command::Run { scene, out, quiet, progress, resume, end, force, force_scene } => {
-            let mode = if quiet { ProgressMode::None } else { progress.unwrap_or(ProgressMode::Bar) };
-            if let Some(dir) = resume {
-                anyhow::ensure!(
-                    scene.scene.is_none(),
-                    "--resume takes the scene from DIR/scene.ron: give no SCENE"
-                );
-                let interrupt = interrupt_flag()?;
-                let name = dir.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
-                let options = RunOptions {
-                    progress: progress_sink(mode, &name),
-                    interrupt: Some(interrupt),
-                    force_scene,
-                    max_memory_mb: scene.max_memory,
-                    ..RunOptions::default()
-                };
-                let summary = mps_driver::run::resume(&dir, end, &options)?;
-                println!(
-                    "{}: status {}, {} steps, {:.2} s simulated; outputs in {}",
-                    summary.scene,
-                    summary.status,
-                    summary.steps,
-                    summary.simulated_time,
-                    dir.display()
-                );
-                return exit_with(&summary.status);
-            }
-            let max_memory_mb = scene.max_memory;
-            let scene = scene.load()?;
-            scene.check()?;
-            let out = out.unwrap_or_else(|| mps_driver::run::default_out(&scene));
-            let options = RunOptions {
-                progress: progress_sink(mode, &scene.name),
-                interrupt: Some(interrupt_flag()?),
-                force,
-                max_memory_mb,
-                ..RunOptions::default()
-            };
-            let summary =
-                run(&scene, &out, &options).with_context(|| format!("run of {} failed", scene.name))?;
-            println!(
-                "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
-                scene.name, summary.status, summary.steps, summary.simulated_time, summary.wall_seconds
-            );
-            let m = &summary.metrics;
-            let cylinder = match &m.setup {
-                Some(mps_driver::setups::SetupMetrics::Cylinder(c)) => Some(&c.analysis),
-                _ => None,
-            };
-            if let Some(a) = cylinder.filter(|a| a.coefficients.is_some()) {
-                let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
-                let c = a.coefficients.as_ref();
-                println!(
-                    "Re = {}  St = {}  Cd = {}  Cl rms = {}  Cl amplitude = {}",
-                    f(Some(a.reynolds)),
-                    f(c.and_then(|c| c.wake.strouhal)),
-                    f(c.map(|c| c.cd_mean)),
-                    f(c.and_then(|c| c.cl_rms)),
-                    f(c.and_then(|c| c.cl_amplitude))
-                );
-                if let Some(e) = &a.analysis_error {
-                    println!("analysis: {e:?}");
-                }
-            } else {
-                println!("metrics: {}", serde_json::to_string_pretty(m)?);
-            }
-            // The files this run wrote, not the ones a run can write.
-            let written: Vec<&str> = [
-                "summary.json",
-                "series.csv",
-                "forces.csv",
-                "recording.mcap",
-                "particles.pvd",
-                "checkpoint.json",
-            ]
+        stdout.flush()?;
+    }
+    exit_with(&summary.status)
+}
+
+/// The human-readable end of a fresh run: status, the cylinder's coefficients (or the metrics), the files.
+fn report_run(report: &mut dyn Write, scene: &Scene, summary: &mps_driver::Summary, out: &Path) -> Result<()> {
+    writeln!(
+        report,
+        "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
+        scene.name, summary.status, summary.steps, summary.simulated_time, summary.wall_seconds
+    )?;
+    let m = &summary.metrics;
+    let cylinder = match &m.setup {
+        Some(mps_driver::setups::SetupMetrics::Cylinder(c)) => Some(&c.analysis),
+        _ => None,
+    };
+    if let Some(a) = cylinder.filter(|a| a.coefficients.is_some()) {
+        let f = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
+        let c = a.coefficients.as_ref();
+        writeln!(
+            report,
+            "Re = {}  St = {}  Cd = {}  Cl rms = {}  Cl amplitude = {}",
+            f(Some(a.reynolds)),
+            f(c.and_then(|c| c.wake.strouhal)),
+            f(c.map(|c| c.cd_mean)),
+            f(c.and_then(|c| c.cl_rms)),
+            f(c.and_then(|c| c.cl_amplitude))
+        )?;
+        if let Some(e) = &a.analysis_error {
+            writeln!(report, "analysis: {e:?}")?;
+        }
+    } else {
+        writeln!(report, "metrics: {}", serde_json::to_string_pretty(m)?)?;
+    }
+    // The files this run wrote, not the ones a run can write.
+    let written: Vec<&str> =
+        ["summary.json", "series.csv", "forces.csv", "recording.mcap", "particles.pvd", "checkpoint.json"]
             .into_iter()
             .filter(|f| out.join(f).exists())
             .collect();
-            let frames_hint = if scene.output.frames_every == 0 {
-                " (ParaView frames with --set output.frames_every=N)"
-            } else {
-                ""
-            };
-            println!("outputs in {}: {}{frames_hint}", out.display(), written.join(", "));
-            exit_with(&summary.status)
+    let frames_hint =
+        if scene.output.frames_every == 0 { " (ParaView frames with --set output.frames_every=N)" } else { "" };
+    writeln!(report, "outputs in {}: {}{frames_hint}", out.display(), written.join(", "))?;
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command.unwrap_or_else(|| Command::Run(RunArgs::default())) {
+        Command::Study { file, index, force, progress } => {
+            study(&file, index, force, progress.unwrap_or(ProgressMode::Bar))
+        }
+        Command::Run(args) => run_command(args),
+        Command::Scene { print_default } => {
+            print!("{}", template::print_default(print_default)?);
+            Ok(())
+        }
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "mps-driver", &mut std::io::stdout());
+            Ok(())
         }
         Command::Analyse { dir } => {
             let scene = Scene::load(&dir.join("scene.ron"))?;
