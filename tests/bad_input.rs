@@ -423,3 +423,41 @@ fn study_cases_stay_inside_the_study_folder_and_a_changed_scene_is_not_skipped()
     expect("changed forced", &["study", &f, "--index", "2", "--force", "--progress", "none"], 0, &[]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The conveniences for scripts and shells: `--version` names the commit, `run --json` puts the summary
+/// and nothing else on stdout, completions for each shell, and `scene --print-default` prints a scene that
+/// `check` accepts; their wrong arguments are refused with the valid ones.
+#[test]
+fn version_json_summary_completions_and_printed_scenes() {
+    let version = driver().arg("--version").output().unwrap();
+    let text = String::from_utf8_lossy(&version.stdout);
+    assert!(text.starts_with(&format!("mps-driver {} (commit ", env!("CARGO_PKG_VERSION"))), "{text}");
+    assert!(!text.contains("(commit )"), "{text}");
+
+    let dir = scratch("json");
+    let d = dir.join("run").display().to_string();
+    let args = ["run", &case("shear_wave"), "--set", "time.end=0.02", "--out", &d, "--progress", "lines", "--json"];
+    let out = expect("run --json", &args, 0, &["status ok"]);
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let file = std::fs::read_to_string(dir.join("run/summary.json")).unwrap();
+    assert_eq!(stdout.trim_end(), file.trim_end(), "stdout is summary.json and nothing else");
+    let summary: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(summary["status"], "ok");
+
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let out = expect(shell, &["completions", shell], 0, &[]);
+        let script = String::from_utf8_lossy(&out.stdout);
+        assert!(script.contains("mps-driver") && script.contains("print-default"), "{shell}: {script}");
+    }
+    expect("unknown shell", &["completions", "tcsh"], 2, &["possible values", "bash"]);
+
+    for name in ["cylinder", "hydrostatic", "buoyancy", "poiseuille", "shear_wave", "taylor_green"] {
+        let out = expect(name, &["scene", "--print-default", name], 0, &[]);
+        let path = dir.join(format!("{name}.ron"));
+        std::fs::write(&path, &out.stdout).unwrap();
+        let checked = expect(name, &["check", &path.display().to_string()], 0, &[]);
+        assert!(String::from_utf8_lossy(&checked.stdout).contains(&format!("scene {name}: OK")));
+    }
+    expect("unknown case", &["scene", "--print-default", "box"], 2, &["possible values", "taylor_green"]);
+    std::fs::remove_dir_all(&dir).ok();
+}

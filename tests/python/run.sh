@@ -6,7 +6,8 @@
 #      and the CSV tables;
 #   3. run_guide.py: every python block of docs/python.md against that run (headless matplotlib);
 #   4. the library examples of mps-io, mps-neighbours and mps-analysis (the Strouhal example on a
-#      synthetic forces.csv of known frequency and on the run's own forces.csv).
+#      synthetic forces.csv of known frequency and on the run's own forces.csv), and mps-driver's
+#      run_scene (a short scene run through the library API).
 # Uses python3 if it has the packages, else installs them into target/python-venv. Pinned: the versions
 # verified together on this machine's Python 3.11 (2026-12-16); each has a cp311 manylinux wheel, so nothing
 # compiles; vtk 9.7's numpy_support works with numpy 2 and pyvista 0.49 wants vtk >= 9.2.
@@ -61,5 +62,8 @@ cargo build --release -p mps-io --no-default-features --example write_frame
 "$EXAMPLES/write_frame" "$RUN/lattice"
 "$PYTHON" tests/python/check_outputs.py --lattice "$RUN/lattice/lattice.pvd"
 "$EXAMPLES/lattice_neighbours"
+# A scene run through mps-driver's library API, its summary.json read back (about a second).
+"$EXAMPLES/run_scene" "$RUN/library_run" | tee "$RUN/run_scene.txt"
+grep -q "decay rate" "$RUN/run_scene.txt"
 "$PYTHON" tests/python/check_strouhal_example.py "$EXAMPLES/strouhal_from_csv" "$RUN/run/forces.csv" "$RUN"
 echo "python checks: done in $((SECONDS - start)) s (after installation)"

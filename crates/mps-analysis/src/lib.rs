@@ -35,6 +35,25 @@
 //!
 //! All functions validate their input (empty, mismatched lengths, NaN, non-increasing times) and return
 //! an [`AnalysisError`] whose message says what is wrong and what to do; none panics on bad input.
+//!
+//! The Strouhal number of a lift signal shedding at 0.6 Hz behind a cylinder of `D = 1 m` in a stream of
+//! `U = 3 m/s` (`St = f D / U = 0.2`), after its first 5 s are dropped as the transient:
+//!
+//! ```
+//! use mps_analysis::{Shedding, SheddingParams, after_time, shedding};
+//!
+//! let times: Vec<f64> = (0..3000).map(|i| i as f64 * 0.01).collect();
+//! let lift: Vec<f64> = times.iter().map(|t| 0.3 * (2.0 * std::f64::consts::PI * 0.6 * t).sin()).collect();
+//! let (times, lift) = after_time(&times, &lift, 5.0)?;
+//! let Shedding::Periodic(result) = shedding(&times, &lift, &SheddingParams::new(1.0, 3.0))? else {
+//!     panic!("a 0.3-amplitude lift is not steady");
+//! };
+//! assert!((result.strouhal - 0.2).abs() < 0.002, "St = {}", result.strouhal);
+//! assert!(result.cycles > 10.0);
+//! // Bad input is an error that says what is wrong, not a panic.
+//! assert!(shedding(&times, &lift[..10], &SheddingParams::new(1.0, 3.0)).is_err());
+//! # Ok::<(), mps_analysis::AnalysisError>(())
+//! ```
 
 mod cylinder;
 mod error;

@@ -8,6 +8,30 @@
 //! `mps-solver` (re-exported in [`simulation`]); operators, pressure, geometry, conditioner and the force
 //! analysis are in their layer crates (`mps-operators`, `mps-pressure`, `mps-geometry`, `mps-conditioner`,
 //! `mps-analysis`). It implements no equation of its own beyond the setups' initial fields.
+//!
+//! A scene from RON text (every field is listed in docs/scenes.md), changed as `--set` would, checked and
+//! run into a folder; the returned [`Summary`] is what `summary.json` holds
+//! (`examples/run_scene.rs` reads it back from the folder):
+//!
+//! ```
+//! use mps_driver::{RunOptions, Scene, Status};
+//!
+//! let scene = Scene::from_ron(
+//!     "(name: \"doc\", spacing: 0.05, viscosity: 0.01, time: (dt: 0.01, end: 0.05),
+//!       setup: ShearWave((cells: 20, amplitude: 0.1)), output: (recording: false))",
+//!     "doc scene",
+//! )?
+//! .with_overrides(&["time.end=0.03".to_string()])?;
+//! scene.check()?;
+//! let out = std::env::temp_dir().join(format!("mps-driver-doc-{}", std::process::id()));
+//! let summary = mps_driver::run(&scene, &out, &RunOptions { force: true, ..RunOptions::default() })?;
+//! assert_eq!(summary.status, Status::Ok);
+//! assert_eq!(summary.steps, 3);
+//! assert_eq!(summary.particles.fluid, 400);
+//! assert!(out.join("summary.json").exists() && out.join("series.csv").exists());
+//! # std::fs::remove_dir_all(&out)?;
+//! # Ok::<(), anyhow::Error>(())
+//! ```
 
 pub mod estimate;
 mod floats;
