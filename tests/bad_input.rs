@@ -436,7 +436,8 @@ fn version_json_summary_completions_and_printed_scenes() {
 
     let dir = scratch("json");
     let d = dir.join("run").display().to_string();
-    let args = ["run", &case("shear_wave"), "--set", "time.end=0.02", "--out", &d, "--progress", "lines", "--json"];
+    let args =
+        ["run", &case("shear_wave"), "--set", "time.end=0.02", "--out", &d, "--progress", "lines", "--json"];
     let out = expect("run --json", &args, 0, &["status ok"]);
     let stdout = String::from_utf8(out.stdout).unwrap();
     let file = std::fs::read_to_string(dir.join("run/summary.json")).unwrap();

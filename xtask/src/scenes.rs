@@ -283,7 +283,11 @@ fn derives(attrs: &[syn::Attribute], name: &str) -> bool {
 
 /// The named fields of a structure or variant; serde attributes the generator does not model go to
 /// `problems` (an error only if a scene reaches the type).
-fn fields_of(fields: &syn::Fields, container_default: bool, problems: &mut Vec<String>) -> Result<Vec<Field>> {
+fn fields_of(
+    fields: &syn::Fields,
+    container_default: bool,
+    problems: &mut Vec<String>,
+) -> Result<Vec<Field>> {
     let mut out = Vec::new();
     for f in fields {
         let Some(name) = f.ident.as_ref().map(ToString::to_string) else {
@@ -370,7 +374,9 @@ impl Index {
                 for v in &e.variants {
                     let shape = match &v.fields {
                         syn::Fields::Unit => Shape::Unit,
-                        syn::Fields::Unnamed(u) if u.unnamed.len() == 1 => Shape::Newtype(u.unnamed[0].ty.clone()),
+                        syn::Fields::Unnamed(u) if u.unnamed.len() == 1 => {
+                            Shape::Newtype(u.unnamed[0].ty.clone())
+                        }
                         syn::Fields::Named(_) => Shape::Named(fields_of(&v.fields, false, &mut problems)?),
                         syn::Fields::Unnamed(_) => {
                             problems.push(format!("tuple variant `{}`", v.ident));
@@ -408,8 +414,10 @@ impl Index {
                 }
             }
             syn::Item::Const(c) => {
-                if self.constants.insert(key(c.ident.to_string()), (*c.expr).clone()).is_some() {
-                    self.ambiguous.insert(key(c.ident.to_string()));
+                let name = key(c.ident.to_string());
+                let previous = self.constants.insert(name.clone(), (*c.expr).clone());
+                if previous.is_some() {
+                    self.ambiguous.insert(name);
                 }
             }
             _ => {}
@@ -531,7 +539,9 @@ fn short(doc: &str) -> String {
     let mut end = paragraph.len();
     // A sentence ends at a full stop before a capital or a code span, not in "Eqs. 10-13" or "e.g. the".
     for (at, _) in paragraph.match_indices(". ") {
-        if paragraph[at + 2..].starts_with(|c: char| c.is_uppercase() || c == '`') && !paragraph[..at].ends_with(" al") {
+        if paragraph[at + 2..].starts_with(|c: char| c.is_uppercase() || c == '`')
+            && !paragraph[..at].ends_with(" al")
+        {
             end = at + 1;
             break;
         }
@@ -554,7 +564,9 @@ fn top_level_break(text: &str) -> Option<usize> {
             '`' => code = !code,
             '(' | '[' if !code => depth += 1,
             ')' | ']' if !code => depth -= 1,
-            ':' | ';' | ',' if !code && depth == 0 && at > 20 && text[at + 1..].starts_with(' ') => return Some(at),
+            ':' | ';' | ',' if !code && depth == 0 && at > 20 && text[at + 1..].starts_with(' ') => {
+                return Some(at);
+            }
             _ => {}
         }
     }
@@ -648,7 +660,12 @@ impl Index {
             }
             let def = self.types.get(&key).with_context(|| format!("no serde type {key:?}"))?;
             if !def.problems.is_empty() {
-                bail!("{} ({}): not modelled by cargo xtask scenes: {}", def.name, def.file, def.problems.join(", "));
+                bail!(
+                    "{} ({}): not modelled by cargo xtask scenes: {}",
+                    def.name,
+                    def.file,
+                    def.problems.join(", ")
+                );
             }
             order.push(key);
             let mut children = self.children(def)?;
@@ -680,7 +697,11 @@ impl Index {
             Ty::Optional(t) => {
                 let inner = self.values_text(t, doc);
                 let some = if matches!(**t, Ty::Named(_)) { "`Some((...))`" } else { "`Some(...)`" };
-                if inner.is_empty() { format!("`None`, {some}") } else { format!("`None`, {some} with {inner}") }
+                if inner.is_empty() {
+                    format!("`None`, {some}")
+                } else {
+                    format!("`None`, {some} with {inner}")
+                }
             }
             Ty::List(t) => self.values_text(t, doc),
             Ty::Named(key) => match &self.types[key].body {
@@ -736,14 +757,18 @@ impl Index {
                 if self.ambiguous.contains(&key) {
                     bail!("{}: function {function} is defined twice in {}", what(), owner.krate);
                 }
-                let body = self.functions.get(&key).with_context(|| format!("{}: no function {function}", what()))?;
+                let body = self
+                    .functions
+                    .get(&key)
+                    .with_context(|| format!("{}: no function {function}", what()))?;
                 self.render_expr(body, &owner.krate)?
             }
             FieldDefault::OfContainer => {
                 let key = (owner.krate.clone(), owner.name.clone());
                 match self.default_impls.get(&key) {
                     Some(syn::Expr::Struct(s)) => {
-                        let value = s.fields.iter().find(|f| f.member.to_token_stream().to_string() == field.name);
+                        let value =
+                            s.fields.iter().find(|f| f.member.to_token_stream().to_string() == field.name);
                         let value = value.with_context(|| format!("{}: not in the Default impl", what()))?;
                         self.render_expr(&value.expr, &owner.krate)?
                     }
@@ -779,7 +804,9 @@ impl Index {
                 let syn::Expr::Path(f) = &*c.func else { return Ok(expr.to_token_stream().to_string()) };
                 let segments: Vec<String> = f.path.segments.iter().map(|s| s.ident.to_string()).collect();
                 match (segments.as_slice(), c.args.len()) {
-                    ([some], 1) if some == "Some" => format!("Some({})", self.render_expr(&c.args[0], krate)?),
+                    ([some], 1) if some == "Some" => {
+                        format!("Some({})", self.render_expr(&c.args[0], krate)?)
+                    }
                     ([.., ty, default], 0) if default == "default" && ty != "Default" => {
                         let key = self.resolve(&f.path, ty, krate)?;
                         self.named_default(&key)?
@@ -791,7 +818,11 @@ impl Index {
                 let name = last_ident(&s.path);
                 let mut fields = Vec::new();
                 for f in &s.fields {
-                    fields.push(format!("{}: {}", f.member.to_token_stream(), self.render_expr(&f.expr, krate)?));
+                    fields.push(format!(
+                        "{}: {}",
+                        f.member.to_token_stream(),
+                        self.render_expr(&f.expr, krate)?
+                    ));
                 }
                 let is_struct = name == "Self" || self.types.contains_key(&(krate.to_string(), name.clone()));
                 let prefix = if is_struct && s.path.segments.len() == 1 { String::new() } else { name };
@@ -841,16 +872,22 @@ impl Index {
                 self.field_table(fields, def, out)?;
             }
             Body::Enum(variants) => {
-                writeln!(out, "One of these variants; defined in `{}`.\n", def.file).expect("writing to a String");
+                writeln!(out, "One of these variants; defined in `{}`.\n", def.file)
+                    .expect("writing to a String");
                 out.push_str("| Variant | Written as | Description |\n| --- | --- | --- |\n");
                 for v in variants {
                     let written = match &v.shape {
                         Shape::Unit => format!("`{}`", v.name),
                         Shape::Newtype(t) => {
-                            format!("`{}((...))`, see {}", v.name, self.type_text(&self.classify(t, &def.krate)?))
+                            format!(
+                                "`{}((...))`, see {}",
+                                v.name,
+                                self.type_text(&self.classify(t, &def.krate)?)
+                            )
                         }
                         Shape::Named(fields) => {
-                            let names: Vec<String> = fields.iter().map(|f| format!("{}: ...", f.name)).collect();
+                            let names: Vec<String> =
+                                fields.iter().map(|f| format!("{}: ...", f.name)).collect();
                             format!("`{}({})`", v.name, names.join(", "))
                         }
                     };
@@ -983,7 +1020,10 @@ mod tests {
         assert_eq!(unit_of("Kinematic viscosity `nu` (m^2/s)."), "m^2/s");
         assert_eq!(unit_of("Neighbour-list skin in units of `l0`. Default 0.3."), "l0");
         assert_eq!(unit_of("Largest accepted Courant number."), "");
-        assert_eq!(short("Flow conditioner (paper Eqs. 10-13, section 3.3). The target."), "Flow conditioner (paper Eqs. 10-13, section 3.3).");
+        assert_eq!(
+            short("Flow conditioner (paper Eqs. 10-13, section 3.3). The target."),
+            "Flow conditioner (paper Eqs. 10-13, section 3.3)."
+        );
         assert_eq!(short("Fluid density `rho` (kg/m^3). Default 1000."), "Fluid density `rho` (kg/m^3).");
     }
 }
@@ -1043,7 +1083,10 @@ mod synthetic {
         assert!(md.contains("| `width` | number | m | `2.0` |"), "{md}");
         assert!(md.contains("| `settings` | [`Settings`](#settings) |  | `()` |"), "{md}");
         assert!(md.contains("| `limit` | optional number | l0 | `Some(0.5)` |"), "{md}");
-        assert!(md.contains("| `mode` | [`Mode`](#mode) |  | `Slow(factor: -1.5)` | `Fast`, `Slow` |"), "{md}");
+        assert!(
+            md.contains("| `mode` | [`Mode`](#mode) |  | `Slow(factor: -1.5)` | `Fast`, `Slow` |"),
+            "{md}"
+        );
         assert!(generated.comments.contains(r#"("settings.mode.Slow.factor", "#), "{}", generated.comments);
         std::fs::remove_dir_all(root).ok();
     }

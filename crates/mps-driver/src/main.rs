@@ -369,7 +369,10 @@ fn run_command(args: RunArgs) -> Result<()> {
         })
     };
     let (summary, out) = if let Some(dir) = &args.resume {
-        anyhow::ensure!(args.scene.scene.is_none(), "--resume takes the scene from DIR/scene.ron: give no SCENE");
+        anyhow::ensure!(
+            args.scene.scene.is_none(),
+            "--resume takes the scene from DIR/scene.ron: give no SCENE"
+        );
         let name = dir.file_name().map_or("run".into(), |n| n.to_string_lossy().into_owned());
         let summary = mps_driver::run::resume(dir, args.end, &options(&name)?)?;
         writeln!(
@@ -393,7 +396,8 @@ fn run_command(args: RunArgs) -> Result<()> {
     };
     if args.json {
         let path = out.join("summary.json");
-        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let text =
+            std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
         let mut stdout = std::io::stdout().lock();
         stdout.write_all(text.as_bytes())?;
         if !text.ends_with('\n') {
@@ -405,7 +409,12 @@ fn run_command(args: RunArgs) -> Result<()> {
 }
 
 /// The human-readable end of a fresh run: status, the cylinder's coefficients (or the metrics), the files.
-fn report_run(report: &mut dyn Write, scene: &Scene, summary: &mps_driver::Summary, out: &Path) -> Result<()> {
+fn report_run(
+    report: &mut dyn Write,
+    scene: &Scene,
+    summary: &mps_driver::Summary,
+    out: &Path,
+) -> Result<()> {
     writeln!(
         report,
         "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
@@ -440,8 +449,11 @@ fn report_run(report: &mut dyn Write, scene: &Scene, summary: &mps_driver::Summa
             .into_iter()
             .filter(|f| out.join(f).exists())
             .collect();
-    let frames_hint =
-        if scene.output.frames_every == 0 { " (ParaView frames with --set output.frames_every=N)" } else { "" };
+    let frames_hint = if scene.output.frames_every == 0 {
+        " (ParaView frames with --set output.frames_every=N)"
+    } else {
+        ""
+    };
     writeln!(report, "outputs in {}: {}{frames_hint}", out.display(), written.join(", "))?;
     Ok(())
 }

@@ -30,8 +30,14 @@ pub(crate) enum Case {
 impl Case {
     /// Every case.
     #[cfg(test)]
-    pub(crate) const ALL: [Case; 6] =
-        [Case::Cylinder, Case::Hydrostatic, Case::Buoyancy, Case::Poiseuille, Case::ShearWave, Case::TaylorGreen];
+    pub(crate) const ALL: [Case; 6] = [
+        Case::Cylinder,
+        Case::Hydrostatic,
+        Case::Buoyancy,
+        Case::Poiseuille,
+        Case::ShearWave,
+        Case::TaylorGreen,
+    ];
 
     /// The file name under `cases/` and the file's text.
     pub(crate) fn file(self) -> (&'static str, &'static str) {
@@ -178,7 +184,8 @@ mod tests {
     fn every_printed_default_scene_parses_back_to_its_case_with_every_field_commented() {
         for case in Case::ALL {
             let text = print_default(case).expect("the embedded cases parse");
-            let printed = Scene::from_ron(&text, "printed").unwrap_or_else(|e| panic!("{case:?}: {e}\n{text}"));
+            let printed =
+                Scene::from_ron(&text, "printed").unwrap_or_else(|e| panic!("{case:?}: {e}\n{text}"));
             assert_eq!(printed, case.scene().expect("parses"), "{case:?}");
             let annotated = annotate(&printed.to_ron());
             assert!(
@@ -192,7 +199,11 @@ mod tests {
                 assert!(annotated.fields.contains(field), "{case:?}: {field} is not printed");
             }
             let comments = text.lines().filter(|l| l.trim_start().starts_with("// ")).count();
-            assert!(comments >= expected.len(), "{case:?}: {comments} comments for {} fields", expected.len());
+            assert!(
+                comments >= expected.len(),
+                "{case:?}: {comments} comments for {} fields",
+                expected.len()
+            );
         }
     }
 
