@@ -161,12 +161,23 @@ fn nonsense_overrides_and_options_are_refused_with_the_field() {
         ("reynolds nan", &["--reynolds", "nan"], &["--reynolds"]),
         ("memory limit", &["--max-memory", "5"], &["spacing", "5 MB"]),
         ("memory nan", &["--max-memory", "nan"], &["--max-memory"]),
+        (
+            "settling tolerance",
+            &["--set", "setup.stop_when_converged={\"tolerance\":0}"],
+            &["setup.stop_when_converged.tolerance"],
+        ),
+        (
+            "settling cycles",
+            &["--until-converged", "--set", "setup.stop_when_converged.min_cycles=1"],
+            &["setup.stop_when_converged.min_cycles"],
+        ),
     ];
     for (label, extra, needles) in cylinder_rows {
         let mut args = vec!["check", cylinder.as_str()];
         args.extend(*extra);
         expect(label, &args, 1, needles);
     }
+    expect("until converged", &["check", &shear, "--until-converged"], 1, &["--until-converged", "cylinder"]);
     // clap's own refusals exit with 2.
     expect("unknown option", &["check", &shear, "--frobnicate"], 2, &["--frobnicate"]);
     expect("force-scene without resume", &["run", &shear, "--force-scene"], 2, &["--resume"]);

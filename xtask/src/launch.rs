@@ -71,7 +71,13 @@ pub fn run_study(
 ) -> Result<()> {
     // One build of the driver, then every case is a process of its own (a crash cannot take the study down).
     let driver = batch.driver(&crate::workspace_root())?;
-    let study = write_study(out, kind, runs)?;
+    let mut runs = runs.to_vec();
+    if batch.until_converged {
+        for run in &mut runs {
+            run.args.push("--until-converged".into());
+        }
+    }
+    let study = write_study(out, kind, &runs)?;
     match launch(&driver, &study, batch, slurm, tag)? {
         Launched::Collect(wall) => {
             std::fs::write(out.join("wall_seconds.txt"), format!("{wall:.1}\n"))?;

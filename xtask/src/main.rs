@@ -239,9 +239,14 @@ struct SweepRow {
     cl_amplitude: Option<f64>,
     particles: usize,
     steps: u64,
+    /// Simulated time reached (s): short of the case's end when the stopping rule stopped it.
+    #[serde(serialize_with = "tables::fixed::<2, _>")]
+    simulated_time: f64,
     #[serde(serialize_with = "tables::fixed::<4, _>")]
     wall_seconds: f64,
     status: String,
+    /// `end_time`, `converged`, ... (`summary.json`'s `stop_reason`); empty for older summaries.
+    stop_reason: String,
     #[serde(serialize_with = "tables::fixed_or_empty::<1, _>")]
     shedding_cycles: Option<f64>,
     /// Empty for a summary of a build that did not count them.
@@ -250,7 +255,7 @@ struct SweepRow {
 }
 
 impl SweepRow {
-    const HEADER: [&str; 13] = [
+    const HEADER: [&str; 15] = [
         "reynolds",
         "nu",
         "strouhal",
@@ -259,12 +264,19 @@ impl SweepRow {
         "cl_amplitude",
         "particles",
         "steps",
+        "simulated_time",
         "wall_seconds",
         "status",
+        "stop_reason",
         "shedding_cycles",
         "wall_pushes",
         "invariants",
     ];
+}
+
+/// The `stop_reason` cell: the name `summary.json` uses.
+fn stop_reason_cell(reason: mps_driver::StopReason) -> String {
+    serde_json::to_value(reason).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
 }
 
 fn reynolds_cell<S: serde::Serializer>(re: &f64, s: S) -> Result<S::Ok, S::Error> {
@@ -310,8 +322,10 @@ fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
             cl_amplitude: k.and_then(|k| k.cl_amplitude),
             particles: s.particles.total,
             steps: s.steps,
+            simulated_time: s.simulated_time,
             wall_seconds: s.wall_seconds,
             status: status.replace(',', ";"),
+            stop_reason: s.stop_reason.map(stop_reason_cell).unwrap_or_default(),
             shedding_cycles: k.and_then(|k| k.wake.shedding_cycles),
             wall_pushes: runner::wall_pushes_cell(&s),
             invariants: if inv.failures.is_empty() {
@@ -353,8 +367,10 @@ mod tests {
             cl_amplitude: Some(0.5),
             particles: 1234,
             steps: 5000,
+            simulated_time: 20.5,
             wall_seconds: 12.345678,
             status: "ok".into(),
+            stop_reason: "converged".into(),
             shedding_cycles: strouhal.map(|_| 10.26),
             wall_pushes: String::new(),
             invariants: "ok".into(),
@@ -363,8 +379,8 @@ mod tests {
         tables::tests::assert_round_trip(&SweepRow::HEADER, &rows);
         let text = String::from_utf8(tables::csv_bytes(&SweepRow::HEADER, &rows).unwrap()).unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[1], "100,3.000e-2,,1.2346,,0.5000,1234,5000,12.3457,ok,,,ok");
-        assert_eq!(lines[2], "47.5,6.316e-2,0.1679,1.2346,,0.5000,1234,5000,12.3457,ok,10.3,,ok");
+        assert_eq!(lines[1], "100,3.000e-2,,1.2346,,0.5000,1234,5000,20.50,12.3457,ok,converged,,,ok");
+        assert_eq!(lines[2], "47.5,6.316e-2,0.1679,1.2346,,0.5000,1234,5000,20.50,12.3457,ok,converged,10.3,,ok");
     }
 
     /// The quick path end to end on one Reynolds number, shortened to 2 s (too short for a Strouhal number,
@@ -388,6 +404,7 @@ mod tests {
                 force: false,
                 launcher: batch::Launcher::Local,
                 driver: Some(driver.clone()),
+                until_converged: false,
             },
             slurm: launch::SlurmArgs::default(),
             out: Some(out.clone()),

@@ -26,6 +26,8 @@
 //!   [`CylinderAnalysis`] (mean coefficients, base and front pressure coefficients, statistics, Strouhal
 //!   number), in two passes: [`lift_filter_cutoff`] sets the lift filter to twice the shedding frequency of a
 //!   first pass;
+//! - [`SettlingRule`]: the stopping rule of a force-analysis run: the running St and mean Cd have stayed
+//!   within a relative tolerance over the last cycles of a window that holds enough of them;
 //! - analytic references: [`poiseuille_velocity`] (the transient series of Morris et al. 1997),
 //!   [`decay_rate`] (least-squares slope of `-ln KE`), and the decay rates of the shear wave
 //!   ([`shear_wave_decay_rate`]) and the Taylor-Green vortex ([`taylor_green_decay_rate`]).
@@ -41,6 +43,7 @@ mod error;
 mod filter;
 mod reference;
 mod series;
+mod settling;
 mod shedding;
 mod signal;
 mod stats;
@@ -55,5 +58,6 @@ pub use reference::{
     decay_rate, poiseuille_velocity, shear_wave_decay_rate, taylor_green_decay_rate, taylor_green_fit_window,
 };
 pub use series::{after_time, resample_uniform};
+pub use settling::{REFERENCE_STROUHAL, SettlingCheck, SettlingRule, SettlingVerdict};
 pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};
 pub use stats::{ForceStatistics, force_statistics, mean, rms_about_mean, std_dev};

@@ -19,7 +19,7 @@ pub mod setups;
 pub mod simulation;
 pub mod study;
 
-pub use output::Status;
+pub use output::{Status, StopReason};
 pub use run::{Progress, ProgressSink, RunOptions, Summary, run};
 pub use scene::{Scene, SceneError};
 pub use simulation::{Simulation, SimulationError};

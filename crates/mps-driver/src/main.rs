@@ -38,7 +38,7 @@ enum Command {
         progress: Option<ProgressMode>,
         /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
         /// DIR/scene.ron; SCENE and the overrides must not be given).
-        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set", "until_converged"])]
         resume: Option<PathBuf>,
         /// With --resume: a new end time (s), to extend a finished run.
         #[arg(long, requires = "resume")]
@@ -177,6 +177,10 @@ struct SceneArgs {
     /// Refuse a scene whose memory estimate exceeds this many MB (default: half of this machine's memory).
     #[arg(long, value_name = "MB")]
     max_memory: Option<f64>,
+    /// Cylinder scenes: stop once St and the mean Cd have settled (`setup.stop_when_converged`, with the
+    /// defaults unless the scene sets it); time.end stays the longest the run may last.
+    #[arg(long)]
+    until_converged: bool,
 }
 
 impl SceneArgs {
@@ -218,6 +222,12 @@ impl SceneArgs {
                 scene.time.dt *= spacing / scene.spacing;
                 scene.spacing = spacing;
             }
+        }
+        if self.until_converged {
+            let Setup::Cylinder(c) = &mut scene.setup else {
+                anyhow::bail!("--until-converged applies to cylinder scenes only (it reads the lift and drag)");
+            };
+            c.stop_when_converged.get_or_insert_with(mps_analysis::SettlingRule::default);
         }
         Ok(scene.with_overrides(&self.set)?)
     }
@@ -328,7 +338,14 @@ fn study(file: &std::path::Path, index: Option<usize>, force: bool, mode: Progre
 fn main() -> Result<()> {
     let cli = Cli::parse();
     let command = cli.command.unwrap_or(Command::Run {
-        scene: SceneArgs { scene: None, set: Vec::new(), reynolds: None, resolution: None, max_memory: None },
+        scene: SceneArgs {
+            scene: None,
+            set: Vec::new(),
+            reynolds: None,
+            resolution: None,
+            max_memory: None,
+            until_converged: false,
+        },
         out: None,
         quiet: false,
         progress: None,

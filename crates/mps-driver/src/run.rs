@@ -1,7 +1,7 @@
 //! Running a scene to its end: setup, checks, the time loop, outputs and `summary.json`.
 
 use crate::output::{
-    Checkpoint, CheckpointCheck, Fingerprint, RunLock, SERIES_HEADER, Status, StepRow, clear_previous_run,
+    Checkpoint, CheckpointCheck, Fingerprint, RunLock, SERIES_HEADER, Status, StepRow, StopReason, clear_previous_run,
     previous_run, row_writer, series_through_step, truncated_csv,
 };
 pub use crate::output::{Counts, Summary};
@@ -514,6 +514,12 @@ impl Loop<'_> {
             {
                 self.checkpoint(simulation, outputs)?;
             }
+            if let Some(rule) = scene.stop_rule()
+                && self.observer.settling_check(rule).is_some_and(|v| v.settled)
+            {
+                self.summary.stop_reason = Some(StopReason::Converged);
+                break Ok(());
+            }
             last_iterations = report.solve.iterations;
             if let Some(sink) = &options.progress
                 && last_progress.elapsed().as_secs_f64() > 0.25
@@ -598,10 +604,19 @@ fn run_loop(
             if summary.status == Status::Running {
                 summary.status = Status::Ok;
             }
+            let reason = match summary.status {
+                Status::Interrupted => StopReason::Interrupted,
+                _ => StopReason::EndTime,
+            };
+            summary.stop_reason.get_or_insert(reason);
         }
-        Ok(Err(e)) => summary.status = Status::Error(e.to_string()),
+        Ok(Err(e)) => {
+            summary.status = Status::Error(e.to_string());
+            summary.stop_reason = Some(StopReason::Failed);
+        }
         Err(e) => {
             summary.status = Status::Error(format!("{e:#}"));
+            summary.stop_reason = Some(StopReason::Failed);
             // Where the disk allows it, the summary says why the run stopped.
             let _ = summary.write(out);
             return Err(e);

@@ -303,6 +303,13 @@ pub struct CylinderSetup {
     /// `15 D / U`.
     #[serde(default)]
     pub analysis_start: Option<f64>,
+    /// Stop the run once its Strouhal number and mean drag have settled
+    /// ([`mps_analysis::SettlingRule`]: at least `min_cycles` shedding cycles in the analysis window, and
+    /// both estimates within `tolerance` over the last `settled_cycles` cycles); `time.end` stays the
+    /// longest the run may last. `None` (default) runs to `time.end`; `mps-driver run --until-converged`
+    /// sets `Some(())`, all defaults. Why a run stopped is `stop_reason` in `summary.json`.
+    #[serde(default)]
+    pub stop_when_converged: Option<mps_analysis::SettlingRule>,
 }
 
 fn default_tunnel() -> Tunnel {
@@ -497,6 +504,10 @@ impl Scene {
             if let Some(t) = c.analysis_start {
                 non_negative("setup.analysis_start", t)?;
             }
+            if let Some((field, value, allowed)) = c.stop_when_converged.and_then(|r| r.invalid_field()) {
+                let field = format!("setup.stop_when_converged.{field}");
+                return Err(SceneError::invalid(&field, value, format!("must be {allowed}")));
+            }
             if let Some(p) = c.perturbation {
                 non_negative("setup.perturbation.duration", p.duration)?;
                 if let Some(t) = p.start {
@@ -505,6 +516,14 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// The stopping rule of a cylinder scene, if it has one (`setup.stop_when_converged`).
+    pub fn stop_rule(&self) -> Option<&mps_analysis::SettlingRule> {
+        match &self.setup {
+            Setup::Cylinder(c) => c.stop_when_converged.as_ref(),
+            _ => None,
+        }
     }
 
     /// Reads a scene file.

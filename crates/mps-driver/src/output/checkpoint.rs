@@ -110,7 +110,12 @@ impl<O: for<'de> Deserialize<'de>> Checkpoint<Particles, O> {
             )),
             Some(f) => {
                 let now = Fingerprint::of(scene);
-                if f.scene_hash != now.scene_hash {
+                // The checkpoint's scene, read by this program: a field added since (with its default)
+                // changes the RON but not the scene, so an older run still resumes without --force-scene.
+                let same_scene = f.scene_hash == now.scene_hash
+                    || Scene::from_ron(&f.scene, "checkpoint.json (fingerprint)")
+                        .is_ok_and(|before| scene_hash(&before) == now.scene_hash);
+                if !same_scene {
                     let changed = differences(&f.scene, scene);
                     if !check.force_scene {
                         bail!(
@@ -266,5 +271,36 @@ mod tests {
         assert_ne!(Fingerprint::of(&other).scene_hash, a.scene_hash);
         assert_eq!(a.scene_hash.len(), 16);
         assert_eq!(differences(&a.scene, &other), format!("viscosity 0.01 -> {}", other.viscosity));
+    }
+
+    /// A checkpoint of an older build stores the scene without the fields added since; read by this
+    /// program it is the same scene, so the resume is not refused.
+    #[test]
+    fn a_scene_written_before_a_field_was_added_is_the_same_scene() {
+        let text = include_str!("../../../../cases/cylinder.ron");
+        let scene = Scene::from_ron(text, "cylinder").unwrap();
+        assert!(!text.contains("stop_when_converged") && scene.to_ron().contains("stop_when_converged"));
+        let old = Fingerprint { scene_hash: "0000000000000000".into(), program: "old".into(), scene: text.into() };
+        let particles = crate::run::prepare(&scene).unwrap().simulation.particles;
+        let checkpoint = Checkpoint {
+            step: 0,
+            time: 0.0,
+            particles,
+            observer: (),
+            iterations_sum: 0,
+            iterations_max: 0,
+            unconverged: 0,
+            wall_seconds: 0.0,
+            wall_pushes: 0,
+            fingerprint: Some(old),
+        };
+        let built = checkpoint.particles.clone();
+        let check = CheckpointCheck { scene: &scene, built: &built, force_scene: false };
+        let notes = checkpoint.check(&check).expect("the same scene");
+        assert!(notes.iter().any(|n| n.contains("written by old")), "{notes:?}");
+        let mut other = scene.clone();
+        other.viscosity *= 2.0;
+        let check = CheckpointCheck { scene: &other, built: &built, force_scene: false };
+        assert!(checkpoint.check(&check).is_err());
     }
 }

@@ -20,4 +20,4 @@ pub(crate) use folder::{RunLock, clear_previous_run, previous_run};
 pub use series::StepRow;
 pub(crate) use series::{SERIES_HEADER, series_through_step, truncated_csv};
 pub use status::Status;
-pub use summary::{Counts, Summary, SummaryError};
+pub use summary::{Counts, StopReason, Summary, SummaryError};

@@ -19,6 +19,21 @@ pub struct Counts {
     pub total: usize,
 }
 
+/// Why a run's time loop ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// It reached `time.end`.
+    EndTime,
+    /// The stopping rule `setup.stop_when_converged` found St and the mean Cd settled (details in
+    /// `metrics.settling`).
+    Converged,
+    /// An interrupt (Ctrl-C, SIGTERM) stopped it; it can be resumed.
+    Interrupted,
+    /// The simulation failed or an output could not be written (`status` says why).
+    Failed,
+}
+
 /// Contents of `summary.json`.
 ///
 /// Fields that older programs did not write (`wall_pushes`, `notes`, ...) read as their defaults, so the
@@ -64,6 +79,9 @@ pub struct Summary {
     /// written by another program version, a scene changed with `--force-scene`. Absent when empty.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Why the time loop ended; absent while running and in summaries of builds before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<StopReason>,
     /// The setup's figures.
     #[serde(default)]
     pub metrics: crate::setups::Metrics,
@@ -89,6 +107,7 @@ impl Summary {
             timings: PhaseTimes::default(),
             peak_memory_mb: None,
             notes: Vec::new(),
+            stop_reason: None,
             metrics: crate::setups::Metrics::default(),
         }
     }

@@ -3,7 +3,9 @@
 
 use crate::output::csv_format::{exp6, fixed6};
 use glam::DVec2;
-use mps_analysis::{CylinderAnalysis, CylinderFlow, CylinderRecord, cylinder_analysis};
+use mps_analysis::{
+    CylinderAnalysis, CylinderFlow, CylinderRecord, SettlingCheck, SettlingRule, SettlingVerdict, cylinder_analysis,
+};
 use mps_conditioner::{Recirculation, RegionForcing};
 use mps_core::ParticleKind;
 use mps_geometry::{TunnelSpec, ids, tunnel};
@@ -213,6 +215,13 @@ pub struct CylinderObserver {
     /// Force of the collision safety net on the body (N/m): the reaction of the impulses it gives the fluid.
     #[serde(default)]
     force_collision: Vec<DVec2>,
+    /// The stopping rule's running estimates (`setup.stop_when_converged`), one per check; empty without
+    /// the rule. Kept in the checkpoint so a resumed run stops at the same step.
+    #[serde(default)]
+    settling: Vec<SettlingCheck>,
+    /// The rule's verdict at the newest check.
+    #[serde(default)]
+    settling_verdict: Option<SettlingVerdict>,
 }
 
 /// The figures of a cylinder run.
@@ -231,6 +240,9 @@ pub struct CylinderMetrics {
     pub cd_conditioner: Option<f64>,
     /// Smallest distance of a fluid centre from the surface at the end (l0; negative inside).
     pub closest_approach_to_body: f64,
+    /// The stopping rule's verdict at its newest check (runs with `setup.stop_when_converged`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling: Option<SettlingVerdict>,
     /// The force analysis.
     #[serde(flatten)]
     pub analysis: CylinderAnalysis,
@@ -275,7 +287,31 @@ impl CylinderObserver {
             reference_pressure: Vec::new(),
             conditioner_force: Vec::new(),
             force_collision: Vec::new(),
+            settling: Vec::new(),
+            settling_verdict: None,
         }
+    }
+
+    /// After a step: when a check of `rule` is due ([`SettlingRule::check_due`]) and the analysis window
+    /// has begun, analyses the history so far, records the estimate and returns the rule's verdict.
+    pub(super) fn settling_check(&mut self, rule: &SettlingRule) -> Option<SettlingVerdict> {
+        let n = self.time.len();
+        let (previous, now) = (*self.time.get(n.wrapping_sub(2))?, self.time[n - 1]);
+        if now < self.analysis_start || !SettlingRule::check_due(previous, now, self.diameter, self.velocity) {
+            return None;
+        }
+        let c = self.analysis().coefficients?;
+        self.settling.push(SettlingCheck {
+            time: now,
+            window: now - self.analysis_start,
+            wake: c.wake.shedding,
+            strouhal: c.wake.strouhal,
+            cycles: c.wake.shedding_cycles.unwrap_or(0.0),
+            cd_mean: c.cd_mean,
+        });
+        let verdict = rule.verdict(&self.settling, self.diameter, self.velocity);
+        self.settling_verdict = Some(verdict);
+        Some(verdict)
     }
 
     /// Body id of the cylinder.
@@ -393,6 +429,7 @@ impl CylinderObserver {
             velocity: self.velocity,
             cd_conditioner,
             closest_approach_to_body: self.closest_approach(sim),
+            settling: self.settling_verdict,
             analysis: self.analysis(),
         }
     }
@@ -485,5 +522,53 @@ mod tests {
         let parsed: Vec<ForceRow> =
             csv::Reader::from_reader(old.as_bytes()).deserialize().collect::<Result<_, _>>().unwrap();
         assert_eq!((parsed[0].p_reference, parsed[0].cd_collision, parsed[0].cl_collision), (12.0, 0.0, 0.0));
+    }
+
+    /// An observer with no history, for a cylinder of D = 1 m in a 3 m/s stream (rho = 1000, Re = 100),
+    /// analysed from t = 5 s.
+    fn empty_observer() -> CylinderObserver {
+        serde_json::from_value(serde_json::json!({
+            "body": 0, "center": [0.0, 0.0], "perimeter": 3.14, "diameter": 1.0, "velocity": 3.0,
+            "density": 1000.0, "viscosity": 0.03, "blockage": 0.1, "base_point": [0.5, 0.0],
+            "front_point": [-0.5, 0.0], "reference_point": [-3.0, 0.0], "analysis_start": 5.0, "time": [],
+            "force_pressure": [], "force_viscous": [], "base_pressure": [], "front_pressure": [],
+            "reference_pressure": [],
+        }))
+        .expect("an observer")
+    }
+
+    /// The stopping rule reads the observer's own analysis: a clean shedding signal at St = 0.2 (f = 0.6 Hz)
+    /// with a constant drag settles once the window holds 8 cycles (13.3 s after the start at 5 s, plus the
+    /// 2-cycle span being covered, which it is by then), at a check every 5/6 s; before the window starts
+    /// nothing is checked.
+    #[test]
+    fn the_stopping_rule_stops_a_clean_shedding_record_after_the_minimum_cycles() {
+        let mut o = empty_observer();
+        let rule = SettlingRule::default();
+        let q_d = 0.5 * 1000.0 * 9.0;
+        let dt = 0.004;
+        let mut stopped = None;
+        for k in 0..20_000 {
+            let t = k as f64 * dt;
+            o.time.push(t);
+            let lift = 0.3 * (2.0 * std::f64::consts::PI * 0.6 * t).sin();
+            o.force_pressure.push(DVec2::new(1.3, lift) * q_d);
+            o.force_viscous.push(DVec2::ZERO);
+            o.base_pressure.push(-1000.0);
+            o.front_pressure.push(4500.0);
+            o.reference_pressure.push(0.0);
+            if let Some(v) = o.settling_check(&rule) {
+                assert!(t >= 5.0);
+                if v.settled {
+                    stopped = Some((t, v));
+                    break;
+                }
+            }
+        }
+        let (t, v) = stopped.expect("a clean signal settles");
+        assert!((18.3..20.0).contains(&t), "stopped at {t} s");
+        assert!(v.cycles >= 8.0 && v.cd_change.unwrap() <= 0.005 && v.st_change.unwrap() <= 0.005, "{v:?}");
+        // Checks fall every 5/6 s from the analysis start on.
+        assert!(o.settling.windows(2).all(|w| (w[1].time - w[0].time - 5.0 / 6.0).abs() < 2.0 * dt));
     }
 }
