@@ -57,6 +57,12 @@ enum Command {
     Analyse {
         /// The run's output folder.
         dir: PathBuf,
+        /// Also replay the stopping rule over the recorded forces (the scene's `setup.stop_when_converged`,
+        /// or the defaults): where `run --until-converged` would have stopped, and the analysis up to
+        /// there (`settling_replay` in analysis.json). The forces are read from forces.csv (7 significant
+        /// digits), so a verdict within rounding of the tolerance can differ by one check from the run's.
+        #[arg(long)]
+        until_converged: bool,
     },
     /// Check a scene without running it and print what the run will be.
     Check {
@@ -444,7 +450,7 @@ fn main() -> Result<()> {
             println!("outputs in {}: {}{frames_hint}", out.display(), written.join(", "));
             exit_with(&summary.status)
         }
-        Command::Analyse { dir } => {
+        Command::Analyse { dir, until_converged } => {
             let scene = Scene::load(&dir.join("scene.ron"))?;
             let Setup::Cylinder(c) = &scene.setup else {
                 anyhow::bail!("{}: analyse works on cylinder runs only", dir.display());
@@ -456,7 +462,9 @@ fn main() -> Result<()> {
             let forces = std::fs::read_to_string(dir.join("forces.csv"))
                 .with_context(|| format!("cannot read {}", dir.join("forces.csv").display()))?;
             let rows = observer.load_forces_csv(&forces).map_err(anyhow::Error::msg)?;
-            let analysis = mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows };
+            let settling_replay = until_converged
+                .then(|| observer.replay_settling(&c.stop_when_converged.unwrap_or_default()));
+            let analysis = mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows, settling_replay };
             let text = serde_json::to_string_pretty(&analysis)?;
             mps_io::write_atomic(&dir.join("analysis.json"), text.as_bytes())?;
             println!("{text}");

@@ -248,6 +248,22 @@ pub struct CylinderMetrics {
     pub analysis: CylinderAnalysis,
 }
 
+/// What [`CylinderObserver::replay_settling`] found: the stopping rule applied afterwards to a recorded
+/// history (`mps-driver analyse --until-converged`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SettlingReplay {
+    /// The time at which the rule would have stopped the run (s); `None` if it never settled.
+    pub stopped_at: Option<f64>,
+    /// Samples up to the stop (all of them if it never settled).
+    pub samples_used: usize,
+    /// Samples recorded.
+    pub samples: usize,
+    /// The rule's verdict at its last check.
+    pub verdict: Option<SettlingVerdict>,
+    /// The analysis of the samples up to the stop.
+    pub analysis: CylinderAnalysis,
+}
+
 /// `analysis.json` of `mps-driver analyse`: the analysis of a run's `forces.csv`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ForcesAnalysis {
@@ -256,6 +272,10 @@ pub struct ForcesAnalysis {
     pub analysis: CylinderAnalysis,
     /// Rows read.
     pub rows: usize,
+    /// With `--until-converged`: where the stopping rule would have stopped the run, and the analysis
+    /// up to there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling_replay: Option<SettlingReplay>,
 }
 
 impl CylinderObserver {
@@ -295,12 +315,16 @@ impl CylinderObserver {
     /// After a step: when a check of `rule` is due ([`SettlingRule::check_due`]) and the analysis window
     /// has begun, analyses the history so far, records the estimate and returns the rule's verdict.
     pub(super) fn settling_check(&mut self, rule: &SettlingRule) -> Option<SettlingVerdict> {
-        let n = self.time.len();
-        let (previous, now) = (*self.time.get(n.wrapping_sub(2))?, self.time[n - 1]);
+        self.settling_check_at(self.time.len(), rule)
+    }
+
+    /// [`CylinderObserver::settling_check`] as it was after the first `n` samples.
+    fn settling_check_at(&mut self, n: usize, rule: &SettlingRule) -> Option<SettlingVerdict> {
+        let (previous, now) = (*self.time.get(n.checked_sub(2)?)?, *self.time.get(n - 1)?);
         if now < self.analysis_start || !SettlingRule::check_due(previous, now, self.diameter, self.velocity) {
             return None;
         }
-        let c = self.analysis().coefficients?;
+        let c = self.analysis_of(n).coefficients?;
         self.settling.push(SettlingCheck {
             time: now,
             window: now - self.analysis_start,
@@ -458,10 +482,38 @@ impl CylinderObserver {
         Ok(self.time.len())
     }
 
+    /// Replays the stopping rule over the recorded history (for example one loaded from `forces.csv`),
+    /// as the run would have applied it: where it would have stopped, and the analysis up to there.
+    pub fn replay_settling(&mut self, rule: &SettlingRule) -> SettlingReplay {
+        self.settling.clear();
+        let samples = self.time.len();
+        let mut verdict = None;
+        for n in 2..=samples {
+            if let Some(v) = self.settling_check_at(n, rule) {
+                verdict = Some(v);
+                if v.settled {
+                    return SettlingReplay {
+                        stopped_at: Some(self.time[n - 1]),
+                        samples_used: n,
+                        samples,
+                        verdict,
+                        analysis: self.analysis_of(n),
+                    };
+                }
+            }
+        }
+        SettlingReplay { stopped_at: None, samples_used: samples, samples, verdict, analysis: self.analysis() }
+    }
+
     /// The force and probe analysis of the recorded history ([`mps_analysis::cylinder_analysis`]).
     pub fn analysis(&self) -> CylinderAnalysis {
+        self.analysis_of(self.time.len())
+    }
+
+    /// The analysis of the first `n` samples of the history.
+    fn analysis_of(&self, n: usize) -> CylinderAnalysis {
         let scale = 1.0 / (self.dynamic_pressure() * self.diameter);
-        let n = self.time.len();
+        let n = n.min(self.time.len());
         let total = |k: usize| self.force_pressure[k] + self.force_viscous[k] + self.collision(k);
         let series = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { (0..n).map(f).collect() };
         let cd = series(&|k| total(k).x * scale);
@@ -470,15 +522,15 @@ impl CylinderObserver {
         let cd_viscous = series(&|k| self.force_viscous[k].x * scale);
         let cd_collision = series(&|k| self.collision(k).x * scale);
         let record = CylinderRecord {
-            time: &self.time,
+            time: &self.time[..n],
             cd: &cd,
             cl: &cl,
             cd_pressure: &cd_pressure,
             cd_viscous: &cd_viscous,
             cd_collision: &cd_collision,
-            base_pressure: &self.base_pressure,
-            front_pressure: &self.front_pressure,
-            reference_pressure: &self.reference_pressure,
+            base_pressure: &self.base_pressure[..n],
+            front_pressure: &self.front_pressure[..n],
+            reference_pressure: &self.reference_pressure[..n],
         };
         cylinder_analysis(&self.flow(), &record)
     }
@@ -570,5 +622,11 @@ mod tests {
         assert!(v.cycles >= 8.0 && v.cd_change.unwrap() <= 0.005 && v.st_change.unwrap() <= 0.005, "{v:?}");
         // Checks fall every 5/6 s from the analysis start on.
         assert!(o.settling.windows(2).all(|w| (w[1].time - w[0].time - 5.0 / 6.0).abs() < 2.0 * dt));
+        // Replayed afterwards over the same history, the rule stops at the same sample.
+        let live = o.settling.clone();
+        let replay = o.replay_settling(&rule);
+        assert_eq!((replay.stopped_at, replay.samples_used), (Some(t), o.time.len()));
+        assert_eq!(o.settling, live);
+        assert_eq!(replay.analysis, o.analysis());
     }
 }

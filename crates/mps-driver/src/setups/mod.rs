@@ -10,7 +10,7 @@ mod shear_wave;
 mod taylor_green;
 
 pub(crate) use cylinder::tunnel_spec;
-pub use cylinder::{CylinderMetrics, CylinderObserver, ForceRow, ForcesAnalysis};
+pub use cylinder::{CylinderMetrics, CylinderObserver, ForceRow, ForcesAnalysis, SettlingReplay};
 pub use hydrostatic::{BuoyancyMetrics, HydrostaticMetrics, HydrostaticObserver};
 pub use metrics::{Metrics, SetupMetrics, TimeStepMetrics};
 pub use periodic_box::EnergyObserver;
