@@ -31,6 +31,12 @@ enum Command {
     Analyse {
         /// The run's output folder.
         dir: PathBuf,
+        /// Also replay the stopping rule over the recorded forces (the scene's `setup.stop_when_converged`,
+        /// or the defaults): where `run --until-converged` would have stopped, and the analysis up to
+        /// there (`settling_replay` in analysis.json). The forces are read from forces.csv (7 significant
+        /// digits), so a verdict within rounding of the tolerance can differ by one check from the run's.
+        #[arg(long)]
+        until_converged: bool,
     },
     /// Check a scene without running it and print what the run will be.
     Check {
@@ -93,7 +99,7 @@ struct RunArgs {
     progress: Option<ProgressMode>,
     /// Continue the killed or finished run in DIR from its checkpoint.json (the scene comes from
     /// DIR/scene.ron; SCENE and the overrides must not be given).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "reynolds", "resolution", "set", "until_converged"])]
     resume: Option<PathBuf>,
     /// With --resume: a new end time (s), to extend a finished run.
     #[arg(long, requires = "resume")]
@@ -204,6 +210,10 @@ struct SceneArgs {
     /// Refuse a scene whose memory estimate exceeds this many MB (default: half of this machine's memory).
     #[arg(long, value_name = "MB")]
     max_memory: Option<f64>,
+    /// Cylinder scenes: stop once St and the mean Cd have settled (`setup.stop_when_converged`, with the
+    /// defaults unless the scene sets it); time.end stays the longest the run may last.
+    #[arg(long)]
+    until_converged: bool,
 }
 
 impl SceneArgs {
@@ -246,6 +256,12 @@ impl SceneArgs {
                 scene.time.dt *= spacing / scene.spacing;
                 scene.spacing = spacing;
             }
+        }
+        if self.until_converged {
+            let Setup::Cylinder(c) = &mut scene.setup else {
+                anyhow::bail!("--until-converged applies to cylinder scenes only (it reads the lift and drag)");
+            };
+            c.stop_when_converged.get_or_insert_with(mps_analysis::SettlingRule::default);
         }
         Ok(scene.with_overrides(&self.set)?)
     }
@@ -473,7 +489,7 @@ fn main() -> Result<()> {
             clap_complete::generate(shell, &mut Cli::command(), "mps-driver", &mut std::io::stdout());
             Ok(())
         }
-        Command::Analyse { dir } => {
+        Command::Analyse { dir, until_converged } => {
             let scene = Scene::load(&dir.join("scene.ron"))?;
             let Setup::Cylinder(c) = &scene.setup else {
                 anyhow::bail!("{}: analyse works on cylinder runs only", dir.display());
@@ -485,7 +501,9 @@ fn main() -> Result<()> {
             let forces = std::fs::read_to_string(dir.join("forces.csv"))
                 .with_context(|| format!("cannot read {}", dir.join("forces.csv").display()))?;
             let rows = observer.load_forces_csv(&forces).map_err(anyhow::Error::msg)?;
-            let analysis = mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows };
+            let settling_replay = until_converged
+                .then(|| observer.replay_settling(&c.stop_when_converged.unwrap_or_default()));
+            let analysis = mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows, settling_replay };
             let text = serde_json::to_string_pretty(&analysis)?;
             mps_io::write_atomic(&dir.join("analysis.json"), text.as_bytes())?;
             println!("{text}");

@@ -10,7 +10,7 @@ mod shear_wave;
 mod taylor_green;
 
 pub(crate) use cylinder::tunnel_spec;
-pub use cylinder::{CylinderMetrics, CylinderObserver, ForceRow, ForcesAnalysis};
+pub use cylinder::{CylinderMetrics, CylinderObserver, ForceRow, ForcesAnalysis, SettlingReplay};
 pub use hydrostatic::{BuoyancyMetrics, HydrostaticMetrics, HydrostaticObserver};
 pub use metrics::{Metrics, SetupMetrics, TimeStepMetrics};
 pub use periodic_box::EnergyObserver;
@@ -114,6 +114,15 @@ impl Observer {
             Observer::ShearWave(o) => o.observe(sim),
             Observer::TaylorGreen(o) => o.observe(sim),
             Observer::Cylinder(o) => o.observe(sim),
+        }
+    }
+
+    /// After a step, for a scene with a stopping rule: the rule's verdict when a check was due (only a
+    /// cylinder's observer has the force history the rule reads).
+    pub(crate) fn settling_check(&mut self, rule: &mps_analysis::SettlingRule) -> Option<mps_analysis::SettlingVerdict> {
+        match self {
+            Observer::Cylinder(o) => o.settling_check(rule),
+            _ => None,
         }
     }
 
