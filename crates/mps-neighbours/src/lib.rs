@@ -1,5 +1,5 @@
-//! Neighbour search for MPS particles: a uniform cell list rebuilt every step by counting sort, with
-//! periodic images on any subset of the axes, and a Verlet-style candidate list with a skin.
+//! Neighbour search for MPS particles: a uniform cell list built by counting sort, with periodic images on
+//! any subset of the axes, and Verlet-style candidate rows with a skin, rebuilt only when it runs out.
 //!
 //! What it is for: answering "which particles lie within radius `re` of particle `i`, and what is the
 //! minimum-image displacement `r_j - r_i`", so that no operator ever sees the periodic seam (paper section
@@ -8,12 +8,17 @@
 //!
 //! How it works. The cell side is at least the search radius (`re_max + skin`) and is chosen so that the
 //! cells tile each periodic length exactly (`h = L / floor(L / r)`). [`NeighbourList::build`] sorts the
-//! particles into cells (O(N) counting sort) and then stores, for every particle, the indices of the
-//! particles within the search radius (rows of a fixed stride, filled in parallel). Queries
-//! ([`NeighbourList::neighbours`]) recompute the displacement from the *current* positions with the
-//! minimum image and filter by the operator's own radius, so the list stays valid while particles move less
-//! than half the skin; [`NeighbourList::is_valid_for`] tells when it must be rebuilt. Implements no equation
-//! of the paper by itself; it is the support of Eqs. 4-8.
+//! particles into cells (O(N) counting sort, with a copy of the positions in cell order) and then stores,
+//! for every particle, the indices (u32) of the particles within the search radius, in increasing order
+//! (rows of a fixed stride, filled in parallel from runs of consecutive cells seen through one periodic
+//! image each, so the inner loop reads contiguous positions and needs no per-pair minimum image). With
+//! [`NeighbourList::with_inner_radius`] a second, shorter row per particle holds the candidates within
+//! the inner radius plus the skin, for the queries within it. Queries ([`NeighbourList::neighbours`])
+//! recompute the displacement from the *current* positions with the minimum image and filter by the
+//! operator's own radius, so the list stays valid while particles move less than half the skin;
+//! [`NeighbourList::is_valid_for`] tells when it must be rebuilt. A query gives the same neighbours in the
+//! same order from any valid list, so when a list was built never changes a result. Implements no
+//! equation of the paper by itself; it is the support of Eqs. 4-8.
 //!
 //! # Example
 //!
@@ -69,6 +74,9 @@ pub enum NeighbourError {
         /// Search radius (largest influence radius plus skin).
         radius: f64,
     },
+    /// More particles than the list's 31-bit indices hold.
+    #[error("{0} particles: the neighbour list holds at most 2^31 - 1")]
+    TooManyParticles(usize),
     /// The search radius is not a positive finite number.
     #[error("search radius {0} must be positive and finite")]
     BadRadius(f64),
@@ -85,23 +93,86 @@ pub struct Neighbour {
     pub distance: f64,
 }
 
-/// Cell list plus per-particle candidate rows. Reuses every buffer between rebuilds.
+/// Consecutive cells `[first, last)` of a block, whose particles are seen at `position + shift`.
+#[derive(Clone, Copy, Debug)]
+struct CellRun {
+    first: u32,
+    last: u32,
+    shift: DVec2,
+}
+
+/// Candidate rows of a fixed stride: row `i` holds `counts[i]` particle indices, in increasing order.
+#[derive(Clone, Debug, Default)]
+struct Rows {
+    /// Squared search radius of the rows (m^2): the query radius plus the skin.
+    search2: f64,
+    stride: usize,
+    counts: Vec<u32>,
+    entries: Vec<u32>,
+}
+
+impl Rows {
+    fn new(search: f64) -> Self {
+        // Padded by a relative 1e-9, far above rounding: a pair exactly at the search radius at build
+        // time, whose distance the queries compute another way, is kept rather than lost.
+        let search = search * (1.0 + 1e-9);
+        Self { search2: search * search, stride: 48, counts: Vec::new(), entries: Vec::new() }
+    }
+
+    /// Sizes the rows for `n` particles at the current stride (the counts zeroed).
+    fn reset(&mut self, n: usize) {
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.entries.resize(n * self.stride, 0);
+    }
+
+    /// Widens the stride after a build found `largest` candidates in a row; false if they all fitted.
+    fn grow_to(&mut self, largest: usize) -> bool {
+        if largest <= self.stride {
+            return false;
+        }
+        // Headroom, so that compression events do not rebuild twice every step.
+        self.stride = largest + largest / 4 + 4;
+        true
+    }
+
+    #[inline]
+    fn row(&self, i: usize) -> &[u32] {
+        let start = i * self.stride;
+        &self.entries[start..start + self.counts[i] as usize]
+    }
+}
+
+/// Cell list plus per-particle candidate rows: one set for the largest radius and, when the list was
+/// given a smaller radius too ([`NeighbourList::with_inner_radius`]), a shorter set for queries within it.
+/// Reuses every buffer between rebuilds.
 #[derive(Clone, Debug)]
 pub struct NeighbourList {
     domain: Domain,
     radius: f64,
+    inner_radius: f64,
     skin: f64,
     cells: [usize; 2],
     cell_size: DVec2,
     cell_start: Vec<u32>,
     cell_particles: Vec<u32>,
+    /// The positions in cell order (`cell_particles`), so that a cell's candidates are read contiguously.
+    sorted_positions: Vec<DVec2>,
     particle_cell: Vec<u32>,
-    stride: usize,
-    counts: Vec<u32>,
-    entries: Vec<u32>,
+    /// The counting sort's fill position per cell.
+    cell_cursor: Vec<u32>,
+    outer: Rows,
+    inner: Rows,
     reference: Vec<DVec2>,
-    neighbour_cells: Vec<[u32; 9]>,
-    neighbour_cell_count: Vec<u8>,
+    /// For every cell, its 3 x 3 block as runs of consecutive cells (whose particles are contiguous in
+    /// `cell_particles`) with one periodic image each, in increasing order: `runs[run_start[c]..
+    /// run_start[c + 1]]`.
+    runs: Vec<CellRun>,
+    run_start: Vec<u32>,
+    /// A periodic axis with fewer than three cells: a cell's block holds a cell at two images, so the
+    /// rows take every pair's minimum image instead of the run's image.
+    ambiguous_images: bool,
+    builds: u64,
 }
 
 impl NeighbourList {
@@ -126,63 +197,94 @@ impl NeighbourList {
         let mut list = Self {
             domain,
             radius,
+            inner_radius: radius,
             skin,
             cells,
             cell_size,
             cell_start: vec![0; nx * ny + 1],
             cell_particles: Vec::new(),
+            sorted_positions: Vec::new(),
             particle_cell: Vec::new(),
-            stride: 48,
-            counts: Vec::new(),
-            entries: Vec::new(),
+            cell_cursor: Vec::new(),
+            outer: Rows::new(search),
+            inner: Rows::new(search),
             reference: Vec::new(),
-            neighbour_cells: Vec::new(),
-            neighbour_cell_count: Vec::new(),
+            runs: Vec::new(),
+            run_start: Vec::new(),
+            ambiguous_images: (0..2).any(|a| domain.periodic[a] && cells[a] < 3),
+            builds: 0,
         };
         list.tabulate_neighbour_cells();
         Ok(list)
     }
 
+    /// The same list with a second, shorter set of rows for queries within `inner_radius` (m): a query
+    /// with a radius up to it walks only the candidates within `inner_radius + skin`. The answers are the
+    /// same as from the long rows (the same neighbours in the same order); only the walk is shorter.
+    /// A radius at or beyond [`NeighbourList::radius`] (or not positive) keeps one set.
+    pub fn with_inner_radius(mut self, inner_radius: f64) -> Self {
+        if inner_radius > 0.0 && inner_radius < self.radius {
+            self.inner_radius = inner_radius;
+            self.inner = Rows::new(inner_radius + self.skin);
+        }
+        self
+    }
+
+    /// Whether the list keeps the shorter rows of [`NeighbourList::with_inner_radius`].
+    fn has_inner(&self) -> bool {
+        self.inner_radius < self.radius
+    }
+
     /// Precomputes, for every cell, the distinct cells of its 3 x 3 block (wrapped on periodic axes,
-    /// clipped on the others), so that a short periodic axis never visits a cell twice.
+    /// clipped on the others), so that a short periodic axis never visits a cell twice, merged into runs
+    /// of consecutive cells seen through the same periodic image.
     fn tabulate_neighbour_cells(&mut self) {
         let [nx, ny] = self.cells;
-        let axis_cells = |c: usize, n: usize, periodic: bool| -> Vec<usize> {
-            let mut out = Vec::with_capacity(3);
+        let size = self.domain.size();
+        // The cells of one axis around `c` with the shift that brings their particles next to `c`'s.
+        let axis_cells = |c: usize, n: usize, periodic: bool, length: f64| -> Vec<(usize, f64)> {
+            let mut out: Vec<(usize, f64)> = Vec::with_capacity(3);
             for d in -1i64..=1 {
                 let k = c as i64 + d;
-                let k = if periodic {
-                    k.rem_euclid(n as i64)
-                } else if k < 0 || k >= n as i64 {
+                let (k, shift) = if (0..n as i64).contains(&k) {
+                    (k, 0.0)
+                } else if !periodic {
                     continue;
+                } else if k < 0 {
+                    (k + n as i64, -length)
                 } else {
-                    k
-                } as usize;
-                if !out.contains(&k) {
-                    out.push(k);
+                    (k - n as i64, length)
+                };
+                if !out.iter().any(|&(seen, _)| seen == k as usize) {
+                    out.push((k as usize, shift));
                 }
             }
             out
         };
-        self.neighbour_cells.clear();
-        self.neighbour_cell_count.clear();
+        self.runs.clear();
+        self.run_start.clear();
         for cy in 0..ny {
             for cx in 0..nx {
-                let mut block = [0u32; 9];
-                let mut count = 0;
-                // Row-major order over (y, x): with particles sorted by cell this visits candidates in
-                // increasing index order away from the seams, which keeps matrix rows nearly sorted.
-                for ky in axis_cells(cy, ny, self.domain.periodic[1]) {
-                    for kx in axis_cells(cx, nx, self.domain.periodic[0]) {
-                        block[count] = (ky * nx + kx) as u32;
-                        count += 1;
+                self.run_start.push(self.runs.len() as u32);
+                let mut block = Vec::with_capacity(9);
+                for (ky, sy) in axis_cells(cy, ny, self.domain.periodic[1], size.y) {
+                    for (kx, sx) in axis_cells(cx, nx, self.domain.periodic[0], size.x) {
+                        block.push(((ky * nx + kx) as u32, DVec2::new(sx, sy)));
                     }
                 }
-                block[..count].sort_unstable();
-                self.neighbour_cells.push(block);
-                self.neighbour_cell_count.push(count as u8);
+                // Increasing cell order: with particles sorted by cell this visits candidates in nearly
+                // increasing index order, so the rows need little sorting.
+                block.sort_unstable_by_key(|&(c, _)| c);
+                let start = self.runs.len();
+                for (c, shift) in block {
+                    match self.runs[start..].last_mut() {
+                        Some(run) if run.last == c && run.shift == shift => run.last = c + 1,
+                        _ => self.runs.push(CellRun { first: c, last: c + 1, shift }),
+                    }
+                }
             }
         }
+        self.run_start.push(self.runs.len() as u32);
     }
 
     /// The domain the list was made for.
@@ -212,12 +314,12 @@ impl NeighbourList {
 
     /// Number of particles at the last build.
     pub fn len(&self) -> usize {
-        self.counts.len()
+        self.outer.counts.len()
     }
 
     /// Whether the list is empty.
     pub fn is_empty(&self) -> bool {
-        self.counts.is_empty()
+        self.outer.counts.is_empty()
     }
 
     #[inline]
@@ -232,7 +334,32 @@ impl NeighbourList {
     /// Rebuilds the cell list and the candidate rows for `positions` (already wrapped on periodic axes).
     /// O(N); allocates only when the particle count or the largest neighbour count grows.
     pub fn build(&mut self, positions: &[DVec2]) -> Result<(), NeighbourError> {
+        self.sort_into_cells(positions)?;
+        self.reference.clear();
+        self.reference.extend_from_slice(positions);
+        self.builds += 1;
         let n = positions.len();
+        loop {
+            self.outer.reset(n);
+            self.inner.reset(if self.has_inner() { n } else { 0 });
+            let (largest_outer, largest_inner) = self.fill_rows(positions);
+            // Both checks run: a grown inner stride must not wait for another round.
+            let outer_grew = self.outer.grow_to(largest_outer);
+            let inner_grew = self.has_inner() && self.inner.grow_to(largest_inner);
+            if !(outer_grew || inner_grew) {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Validates `positions` and sorts them into cells (a stable counting sort: within a cell, particles
+    /// stay in index order), filling `particle_cell`, `cell_start`, `cell_particles` and
+    /// `sorted_positions`.
+    fn sort_into_cells(&mut self, positions: &[DVec2]) -> Result<(), NeighbourError> {
+        let n = positions.len();
+        if n >= INNER_FLAG as usize {
+            return Err(NeighbourError::TooManyParticles(n));
+        }
         // Validation first: a NaN would otherwise land silently in cell 0.
         if let Some((index, p)) =
             positions.par_iter().enumerate().find_first(|(_, p)| !(p.x.is_finite() && p.y.is_finite()))
@@ -242,19 +369,13 @@ impl NeighbourList {
         let domain = self.domain;
         positions.par_iter().enumerate().try_for_each(|(i, &p)| domain.check_inside(i, p))?;
 
-        // Counting sort by cell.
         let ncells = self.cells[0] * self.cells[1];
         self.particle_cell.resize(n, 0);
         {
-            let cell_size = self.cell_size;
-            let cells = self.cells;
-            let min = self.domain.min;
-            self.particle_cell.par_iter_mut().zip(positions.par_iter()).for_each(|(c, &p)| {
-                let rel = (p - min) / cell_size;
-                let cx = (rel.x.floor().max(0.0) as usize).min(cells[0] - 1);
-                let cy = (rel.y.floor().max(0.0) as usize).min(cells[1] - 1);
-                *c = (cy * cells[0] + cx) as u32;
-            });
+            let mut cells = std::mem::take(&mut self.particle_cell);
+            let this = &*self;
+            cells.par_iter_mut().zip(positions.par_iter()).for_each(|(c, &p)| *c = this.cell_of(p) as u32);
+            self.particle_cell = cells;
         }
         self.cell_start.clear();
         self.cell_start.resize(ncells + 1, 0);
@@ -265,85 +386,116 @@ impl NeighbourList {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.cell_particles.resize(n, 0);
-        // Fill with a moving cursor per cell; iterating particles in index order keeps each cell's
-        // particles in increasing index order (a stable sort: deterministic).
-        let mut cursor: Vec<u32> = Vec::new();
-        std::mem::swap(&mut cursor, &mut self.counts);
+        self.sorted_positions.resize(n, DVec2::ZERO);
+        let cursor = &mut self.cell_cursor;
         cursor.clear();
         cursor.extend_from_slice(&self.cell_start[..ncells]);
         for (i, &c) in self.particle_cell.iter().enumerate() {
             let slot = &mut cursor[c as usize];
             self.cell_particles[*slot as usize] = i as u32;
+            self.sorted_positions[*slot as usize] = positions[i];
             *slot += 1;
         }
-        std::mem::swap(&mut cursor, &mut self.counts);
+        Ok(())
+    }
 
-        self.reference.clear();
-        self.reference.extend_from_slice(positions);
-
-        let search2 = (self.radius + self.skin).powi(2);
-        loop {
-            let stride = self.stride;
-            self.counts.clear();
-            self.counts.resize(n, 0);
-            self.entries.resize(n * stride, 0);
-            let mut counts = std::mem::take(&mut self.counts);
-            let mut entries = std::mem::take(&mut self.entries);
-            let this = &*self;
-            let largest = entries
-                .par_chunks_mut(stride)
-                .zip(counts.par_iter_mut())
+    /// Fills the candidate rows of every particle (in parallel, one row each) at the current strides.
+    /// Returns the largest candidate counts found (outer, inner); a row longer than its stride is
+    /// truncated and must be filled again after [`Rows::grow_to`].
+    fn fill_rows(&mut self, positions: &[DVec2]) -> (usize, usize) {
+        let (mut outer, mut inner) = (std::mem::take(&mut self.outer), std::mem::take(&mut self.inner));
+        let this = &*self;
+        let (outer2, inner2) = (outer.search2, inner.search2);
+        let outer_rows = outer.entries.par_chunks_mut(outer.stride).zip(outer.counts.par_iter_mut());
+        let max = |a: (usize, usize), b: (usize, usize)| (a.0.max(b.0), a.1.max(b.1));
+        let largest = if this.has_inner() {
+            let inner_rows = inner.entries.par_chunks_mut(inner.stride).zip(inner.counts.par_iter_mut());
+            outer_rows
+                .zip(inner_rows)
+                .enumerate()
+                .map(|(i, ((row, count), (inner_row, inner_count)))| {
+                    let (k, m) = this.scan_block::<true>(positions, i, [row, inner_row], [outer2, inner2]);
+                    (*count, *inner_count) = (k as u32, m as u32);
+                    (k, m)
+                })
+                .reduce(|| (0, 0), max)
+        } else {
+            outer_rows
                 .enumerate()
                 .map(|(i, (row, count))| {
-                    let pi = positions[i];
-                    let cell = this.particle_cell[i] as usize;
-                    let block = &this.neighbour_cells[cell];
-                    let mut k = 0usize;
-                    for &c in &block[..this.neighbour_cell_count[cell] as usize] {
-                        let c = c as usize;
-                        let range = this.cell_start[c] as usize..this.cell_start[c + 1] as usize;
-                        for &j in &this.cell_particles[range] {
-                            if j as usize == i {
-                                continue;
-                            }
-                            let d = this.domain.minimum_image(positions[j as usize] - pi);
-                            if d.length_squared() < search2 {
-                                if k < stride {
-                                    row[k] = j;
-                                }
-                                k += 1;
-                            }
-                        }
-                    }
-                    // Sorted rows make every sweep over them deterministic and the matrix rows ordered.
-                    let filled = k.min(stride);
-                    row[..filled].sort_unstable();
+                    let (k, m) = this.scan_block::<false>(positions, i, [row, &mut []], [outer2, 0.0]);
                     *count = k as u32;
-                    k
+                    (k, m)
                 })
-                .max()
-                .unwrap_or(0);
-            self.counts = counts;
-            self.entries = entries;
-            if largest <= self.stride {
-                break;
+                .reduce(|| (0, 0), max)
+        };
+        self.outer = outer;
+        self.inner = inner;
+        largest
+    }
+
+    /// Fills the row of particle `i` (and with `INNER` its inner row) from the runs of its cell's block:
+    /// the candidates closer than the rows' search radii (squared, `search2`), sorted. Returns the counts,
+    /// which may exceed the rows' lengths (the rows then hold only a part and must be filled again).
+    #[inline(always)]
+    fn scan_block<const INNER: bool>(
+        &self,
+        positions: &[DVec2],
+        i: usize,
+        [row, inner_row]: [&mut [u32]; 2],
+        [outer2, inner2]: [f64; 2],
+    ) -> (usize, usize) {
+        let pi = positions[i];
+        let cell = self.particle_cell[i] as usize;
+        let (last, inner_last) = (row.len() - 1, inner_row.len().saturating_sub(1));
+        let (mut k, mut m) = (0usize, 0usize);
+        for run in &self.runs[self.run_start[cell] as usize..self.run_start[cell + 1] as usize] {
+            let range =
+                self.cell_start[run.first as usize] as usize..self.cell_start[run.last as usize] as usize;
+            let candidates = self.sorted_positions[range.clone()].iter().zip(&self.cell_particles[range]);
+            // `pj - (pi - shift)` is the minimum image of every pair of this run closer than the search
+            // radius, unless a short periodic axis makes the image ambiguous.
+            let origin = pi - run.shift;
+            for (&pj, &j) in candidates {
+                let d2 = if self.ambiguous_images {
+                    self.domain.minimum_image(pj - pi).length_squared()
+                } else {
+                    (pj - origin).length_squared()
+                };
+                // Branch-free: about a third of the candidates are kept, an unpredictable branch. The
+                // slot is written either way (the last one once a row overflows: it is then filled
+                // again at a wider stride) and kept by advancing the count. With `INNER` the top bit
+                // marks the candidates within the inner search radius.
+                let keep = d2 < outer2 && j as usize != i;
+                row[k.min(last)] = if INNER && d2 < inner2 { j | INNER_FLAG } else { j };
+                k += usize::from(keep);
             }
-            // Grow with headroom so that compression events do not rebuild twice every step.
-            self.stride = largest + largest / 4 + 4;
         }
-        Ok(())
+        // Sorted rows make every sweep over them deterministic and the matrix rows ordered, and the
+        // answers independent of which valid list (built when) serves a query.
+        let row = &mut row[..k.min(last + 1)];
+        sort_nearly_sorted(row);
+        if INNER {
+            // The inner row is the outer one filtered, so it comes out sorted too.
+            for v in row.iter_mut() {
+                inner_row[m.min(inner_last)] = *v & !INNER_FLAG;
+                m += (*v >> 31) as usize;
+                *v &= !INNER_FLAG;
+            }
+        }
+        (k, m)
     }
 
     /// The candidate indices of particle `i` (every particle within `radius + skin` at build time, in
     /// increasing index order).
     #[inline]
     pub fn candidates(&self, i: usize) -> &[u32] {
-        let start = i * self.stride;
-        &self.entries[start..start + self.counts[i] as usize]
+        self.outer.row(i)
     }
 
     /// The neighbours of particle `i` within `radius` at the current `positions`, with minimum-image
-    /// displacements. `radius` must not exceed [`NeighbourList::radius`].
+    /// displacements, in increasing index order. `radius` must not exceed [`NeighbourList::radius`];
+    /// one within the inner radius walks the shorter rows.
     #[inline]
     pub fn neighbours<'a>(
         &'a self,
@@ -355,7 +507,8 @@ impl NeighbourList {
         let pi = positions[i];
         let r2 = radius * radius;
         let domain = self.domain;
-        self.candidates(i).iter().filter_map(move |&j| {
+        let rows = if radius <= self.inner_radius && self.has_inner() { &self.inner } else { &self.outer };
+        rows.row(i).iter().filter_map(move |&j| {
             let j = j as usize;
             let d = domain.minimum_image(positions[j] - pi);
             let d2 = d.length_squared();
@@ -381,10 +534,19 @@ impl NeighbourList {
         positions.len() == self.reference.len() && 2.0 * self.max_displacement(positions) <= self.skin
     }
 
-    /// Particle indices in cell order (cells row-major in y then x, particles in index order within a
-    /// cell). Reordering the particle storage by this permutation puts neighbours close in memory.
+    /// Particle indices in cell order at the last build (cells row-major in y then x, particles in index
+    /// order within a cell). Reordering the particle storage by this permutation puts neighbours close
+    /// in memory.
     pub fn cell_order(&self) -> &[u32] {
         &self.cell_particles
+    }
+
+    /// The cell order ([`NeighbourList::cell_order`]) of `positions`, without building the candidate
+    /// rows: the rows keep answering for the positions of the last build (reorder the particles by the
+    /// result, then [`NeighbourList::build`]).
+    pub fn sort_by_cell(&mut self, positions: &[DVec2]) -> Result<&[u32], NeighbourError> {
+        self.sort_into_cells(positions)?;
+        Ok(&self.cell_particles)
     }
 
     /// The cell index of a position (row-major, y then x).
@@ -392,12 +554,38 @@ impl NeighbourList {
         self.cell_of(self.domain.wrap(p))
     }
 
+    /// Builds since the list was made (a cost indicator: how often the skin ran out).
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
     /// Mean number of candidates per particle (a cost indicator).
     pub fn mean_candidates(&self) -> f64 {
-        if self.counts.is_empty() {
+        let counts = &self.outer.counts;
+        if counts.is_empty() {
             return 0.0;
         }
-        self.counts.iter().map(|&c| c as f64).sum::<f64>() / self.counts.len() as f64
+        counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len() as f64
+    }
+}
+
+/// The mark of a candidate within the inner search radius while a row is sorted (particle indices stay
+/// below 2^31: [`NeighbourError::TooManyParticles`]).
+const INNER_FLAG: u32 = 1 << 31;
+
+/// Insertion sort: the rows come out of the cell walk almost in index order (the particles are stored in
+/// cell order, and drift out of it only between reorders), so this costs little more than one pass.
+/// Ignores [`INNER_FLAG`].
+fn sort_nearly_sorted(row: &mut [u32]) {
+    for k in 1..row.len() {
+        let value = row[k];
+        let key = value & !INNER_FLAG;
+        let mut slot = k;
+        while slot > 0 && row[slot - 1] & !INNER_FLAG > key {
+            row[slot] = row[slot - 1];
+            slot -= 1;
+        }
+        row[slot] = value;
     }
 }
 

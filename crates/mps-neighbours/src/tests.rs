@@ -128,3 +128,58 @@ fn stride_grows_when_particles_cluster() {
     list.build(&positions).unwrap();
     assert_eq!(list.neighbours(0, &positions, 0.2).count(), 199);
 }
+
+/// Every neighbour of every particle, with the bits of its displacement and distance.
+fn answers(list: &NeighbourList, positions: &[DVec2], radius: f64) -> Vec<(usize, usize, [u64; 3])> {
+    let mut out = Vec::new();
+    for i in 0..positions.len() {
+        for nb in list.neighbours(i, positions, radius) {
+            out.push((
+                i,
+                nb.j,
+                [nb.displacement.x.to_bits(), nb.displacement.y.to_bits(), nb.distance.to_bits()],
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn inner_rows_and_an_older_valid_list_give_the_same_bits() {
+    let d = Domain::new(DVec2::new(-1.0, 0.0), DVec2::new(2.0, 1.5), [true, false]).unwrap();
+    let (radius, inner, skin) = (0.31, 0.21, 0.04);
+    let start = random_positions(&d, 900, 11);
+    let mut old = NeighbourList::new(d, radius, skin).unwrap().with_inner_radius(inner);
+    old.build(&start).unwrap();
+    // Every particle moves by just under half the skin: the old list is still valid.
+    let mut rng = Rng(12);
+    let moved: Vec<DVec2> = start
+        .iter()
+        .map(|&p| {
+            let angle = std::f64::consts::TAU * rng.next();
+            let q = d.wrap(p + 0.499 * skin * DVec2::new(angle.cos(), angle.sin()));
+            DVec2::new(q.x, q.y.clamp(0.0, 1.5))
+        })
+        .collect();
+    assert!(old.is_valid_for(&moved));
+    let mut fresh = NeighbourList::new(d, radius, skin).unwrap();
+    fresh.build(&moved).unwrap();
+    for r in [inner, 0.5 * inner, radius] {
+        let reference = answers(&fresh, &moved, r);
+        assert!(!reference.is_empty());
+        assert_eq!(answers(&old, &moved, r), reference, "radius {r}");
+        let brute = brute_force_pairs(&d, &moved, r).len();
+        assert_eq!(reference.len(), brute, "radius {r} against brute force");
+    }
+}
+
+#[test]
+fn cell_order_without_rows_is_the_cell_order_of_a_build() {
+    let d = Domain::new(DVec2::ZERO, DVec2::new(3.0, 2.0), [true, true]).unwrap();
+    let positions = random_positions(&d, 500, 13);
+    let mut built = NeighbourList::new(d, 0.2, 0.03).unwrap();
+    built.build(&positions).unwrap();
+    let mut sorted = NeighbourList::new(d, 0.2, 0.03).unwrap();
+    sorted.build(&random_positions(&d, 500, 14)).unwrap();
+    assert_eq!(sorted.sort_by_cell(&positions).unwrap(), built.cell_order());
+}

@@ -148,13 +148,13 @@ fn breakdown(size: Size, sim: &mut Simulation, steps: usize) {
     let preconditioner = sim.parameters().pressure.solver.preconditioner;
     let n = sim.particles.len();
     sim.reset_timings();
-    let (mut iterations, mut max_iterations, mut extra_rebuilds, mut unconverged) = (0usize, 0usize, 0, 0);
+    let (mut iterations, mut max_iterations, mut rebuilds, mut unconverged) = (0usize, 0usize, 0, 0);
     let start = Instant::now();
     for _ in 0..steps {
         let report = sim.advance().expect("breakdown step");
         iterations += report.solve.iterations;
         max_iterations = max_iterations.max(report.solve.iterations);
-        extra_rebuilds += report.extra_rebuilds;
+        rebuilds += report.rebuilds;
         unconverged += usize::from(!report.solve.converged);
     }
     let wall = start.elapsed().as_secs_f64();
@@ -174,7 +174,7 @@ fn breakdown(size: Size, sim: &mut Simulation, steps: usize) {
     eprintln!(
         "breakdown {} ({n} particles, {preconditioner:?}, {steps_run} steps after {WARM_UP_STEPS}): \
          {:.2} ms/step wall, {:.3e} particle-steps/s, PCG iterations mean {:.1} max {max_iterations}, \
-         unconverged steps {unconverged}, extra rebuilds {extra_rebuilds}",
+         unconverged steps {unconverged}, skin rebuilds {rebuilds}",
         size.name,
         ms(wall),
         n as f64 * steps / wall,

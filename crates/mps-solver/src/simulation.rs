@@ -48,8 +48,11 @@ impl Simulation {
         recirculation: Option<Recirculation>,
     ) -> Result<Self, SimulationError> {
         let skin = parameters.numerics.skin * constants.spacing;
+        // Short rows for the number-density and gradient radius (2.1 l0 by default), whose walks (number
+        // density, gradient, minimum pressure, collisions, checks) outnumber the Laplacian's.
         let neighbours = NeighbourList::new(domain, constants.max_radius(), skin)
-            .map_err(|source| SimulationError::Neighbours { step: 0, time: 0.0, source })?;
+            .map_err(|source| SimulationError::Neighbours { step: 0, time: 0.0, source })?
+            .with_inner_radius(constants.number_density_radius.max(constants.gradient_radius));
         let workspace = Workspace::new(particles.len(), &parameters);
         let pressure = PressureSystem::new(parameters.pressure.solver);
         let mut sim = Self {
@@ -157,6 +160,11 @@ impl Simulation {
     /// The neighbour list of the last step.
     pub fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
+    }
+
+    /// The pressure system of the last step (its matrix and product, for the benches' SpMV floor).
+    pub fn pressure_system(&self) -> &PressureSystem {
+        &self.pressure
     }
 
     /// Operators over the current state.

@@ -23,8 +23,9 @@ pub struct StepReport {
     pub wall_pushes: usize,
     /// Largest fluid speed after the step (m/s).
     pub max_speed: f64,
-    /// Extra neighbour rebuilds triggered by the skin.
-    pub extra_rebuilds: usize,
+    /// Neighbour-list rebuilds because a particle had moved more than half the skin since the last
+    /// build (the reorder's rebuilds every `numerics.reorder_every` steps not counted).
+    pub rebuilds: usize,
 }
 
 impl Simulation {
@@ -34,24 +35,26 @@ impl Simulation {
         let dt = self.parameters.dt;
         let mut report = StepReport::default();
         let mut timer = PhaseTimer::start();
-        report.extra_rebuilds += self.find_neighbours()?;
+        report.rebuilds += self.find_neighbours()?;
         timer.lap(&mut self.timings.neighbours);
 
         self.explicit_forces();
         self.predict();
         timer.lap(&mut self.timings.explicit);
-        // The one regular rebuild of the step: at r*, where number density, pressure and gradient are
-        // evaluated (and, after the small correction move, the next step's viscosity).
-        self.rebuild_neighbours()?;
+        // At r*, where number density, pressure and gradient are evaluated: the list is rebuilt only when
+        // the skin has run out (about every 1 / (2 Courant / skin) steps). Which valid list answers a
+        // query does not change the answer (sorted rows, filtered by the current distance), so the
+        // results do not depend on when it was built.
+        report.rebuilds += self.revalidate_neighbours()?;
         timer.lap(&mut self.timings.neighbours);
         report.collisions = self.collide();
         timer.lap(&mut self.timings.explicit);
-        report.extra_rebuilds += self.revalidate_neighbours()?;
+        report.rebuilds += self.revalidate_neighbours()?;
         timer.lap(&mut self.timings.neighbours);
 
         report.solve = self.pressure(&mut timer)?;
         self.correct();
-        report.extra_rebuilds += self.shift()?;
+        report.rebuilds += self.shift()?;
         report.wall_pushes = self.guard_walls();
         self.finish_recirculation();
         timer.lap(&mut self.timings.correction);
@@ -83,23 +86,27 @@ impl Simulation {
         Ok(1)
     }
 
-    /// Neighbours phase, at r^n: the list built at the previous step's r* stays valid unless the correction
-    /// moved a particle by more than half the skin. Every `numerics.reorder_every` steps the particles are
-    /// reordered by cell. Returns the extra rebuilds.
+    /// Neighbours phase, at r^n: the list stays valid unless a particle moved more than half the skin
+    /// since it was built. Every `numerics.reorder_every` steps the particles are reordered by cell.
+    /// Returns the rebuilds the skin asked for.
     fn find_neighbours(&mut self) -> Result<usize, SimulationError> {
-        let extra = self.revalidate_neighbours()?;
         let every = self.parameters.numerics.reorder_every;
         if every > 0 && self.step.is_multiple_of(every as u64) {
             // The cell order must depend on the current positions only (not on when the list was last
             // built), so that a run resumed from a checkpoint reorders exactly as the original did.
-            self.rebuild_neighbours()?;
+            let (step, time) = (self.step, self.time);
+            let order = self
+                .neighbours
+                .sort_by_cell(&self.particles.position)
+                .map_err(|source| SimulationError::Neighbours { step, time, source })?;
             let w = &mut self.workspace;
             w.order.clear();
-            w.order.extend_from_slice(self.neighbours.cell_order());
+            w.order.extend_from_slice(order);
             self.particles.permute(&w.order, &mut w.permute);
             self.rebuild_neighbours()?;
+            return Ok(0);
         }
-        Ok(extra)
+        self.revalidate_neighbours()
     }
 
     /// Explicit forces phase (Eq. 9, Eq. 10 with a recirculation): `a = g + body force + nu lap u`, plus the
