@@ -12,6 +12,9 @@
 //! case continues from its checkpoint. A failed case is reported and does not stop the others. Results are
 //! read from `summary.json` only, never from a run's standard output.
 //!
+//! `cargo xtask bench` prints every phase of the time step beside its floor measured in the same run
+//! (`bench.rs`).
+//!
 //! Both studies are written as a `study.ron` case list into their results folder and run by a launcher
 //! (`--launcher local|slurm|mpi`, see `launch.rs`); `cargo xtask collect DIR` rebuilds the tables and
 //! plots of a study folder from its cases' `summary.json`, wherever they ran.
@@ -21,6 +24,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 
 mod batch;
+mod bench;
 mod convergence;
 mod launch;
 #[cfg(feature = "mpi")]
@@ -60,6 +64,10 @@ enum Task {
         /// The study's results folder (the one holding study.ron).
         dir: PathBuf,
     },
+    /// Each phase of the step beside its floor measured in the same process (a streaming read of the
+    /// bytes it must touch; the one-core SpMV for the solve), on the 26k and 100k channels and a
+    /// developed cylinder wake: the report of docs/performance.md.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, Debug, PartialEq)]
@@ -123,6 +131,7 @@ fn main() -> Result<()> {
         Task::Convergence(args) => convergence::convergence(args),
         Task::Stability(args) => stability::stability(args),
         Task::Collect { dir } => collect_study(&dir),
+        Task::Bench(args) => bench::bench(args),
     }
 }
 
