@@ -6,8 +6,9 @@
 //! 3.1, Fig. 3: the particles on the opposite side are numerically displaced by the period).
 //! What it is not for: any MPS physics. It knows nothing about weights, kinds or pressure.
 //!
-//! How it works. The cell side is at least the search radius (`re_max + skin`) and is chosen so that the
-//! cells tile each periodic length exactly (`h = L / floor(L / r)`). [`NeighbourList::build`] sorts the
+//! How it works. The cell side is at least half the search radius (`re_max + skin`) and is chosen so that
+//! the cells tile each periodic length exactly (`h = L / floor(L / (r / 2))`); a particle's candidates lie
+//! in the 5 x 5 cells around its own. [`NeighbourList::build`] sorts the
 //! particles into cells (O(N) counting sort, with a copy of the positions in cell order) and then stores,
 //! for every particle, the indices (u32) of the particles within the search radius, in increasing order
 //! (rows of a fixed stride, filled in parallel from runs of consecutive cells seen through one periodic
@@ -93,6 +94,68 @@ pub struct Neighbour {
     pub distance: f64,
 }
 
+/// Cells of a block on each side of a particle's cell: the search grid's cells are at least half the
+/// search radius wide, so a block of 5 x 5 of them (72 l0^2 at the default radii) covers the search disc
+/// with fewer candidates than 3 x 3 cells of the full radius (104 l0^2).
+const REACH: usize = 2;
+
+/// A uniform grid of cells, row-major in y then x, that tiles each axis exactly.
+#[derive(Clone, Copy, Debug)]
+struct Grid {
+    cells: [usize; 2],
+    cell_size: DVec2,
+}
+
+impl Grid {
+    /// The grid of the fewest cells at least `side` wide (`h = L / floor(L / side)`).
+    fn new(domain: &Domain, side: f64) -> Self {
+        let size = domain.size();
+        let nx = ((size.x / side).floor() as usize).max(1);
+        let ny = ((size.y / side).floor() as usize).max(1);
+        Self { cells: [nx, ny], cell_size: DVec2::new(size.x / nx as f64, size.y / ny as f64) }
+    }
+
+    fn len(&self) -> usize {
+        self.cells[0] * self.cells[1]
+    }
+
+    #[inline]
+    fn cell_of(&self, min: DVec2, p: DVec2) -> u32 {
+        let rel = (p - min) / self.cell_size;
+        // Positions exactly on the upper bound of a closed axis belong to the last cell.
+        let cx = (rel.x.floor().max(0.0) as usize).min(self.cells[0] - 1);
+        let cy = (rel.y.floor().max(0.0) as usize).min(self.cells[1] - 1);
+        (cy * self.cells[0] + cx) as u32
+    }
+}
+
+/// A stable counting sort of particles by cell: `order[start[c]..start[c + 1]]` are the particles of cell
+/// `c`, in index order.
+fn counting_sort(
+    cell_of: &[u32],
+    ncells: usize,
+    start: &mut Vec<u32>,
+    cursor: &mut Vec<u32>,
+    order: &mut Vec<u32>,
+) {
+    start.clear();
+    start.resize(ncells + 1, 0);
+    for &c in cell_of {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..ncells {
+        start[c + 1] += start[c];
+    }
+    order.resize(cell_of.len(), 0);
+    cursor.clear();
+    cursor.extend_from_slice(&start[..ncells]);
+    for (i, &c) in cell_of.iter().enumerate() {
+        let slot = &mut cursor[c as usize];
+        order[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+}
+
 /// Consecutive cells `[first, last)` of a block, whose particles are seen at `position + shift`.
 #[derive(Clone, Copy, Debug)]
 struct CellRun {
@@ -152,8 +215,14 @@ pub struct NeighbourList {
     radius: f64,
     inner_radius: f64,
     skin: f64,
-    cells: [usize; 2],
-    cell_size: DVec2,
+    /// The search grid, cells at least `(radius + skin) / REACH` wide.
+    grid: Grid,
+    /// The grid of the particle order ([`NeighbourList::sort_by_cell`]), cells at least `radius + skin`
+    /// wide: the storage order it gives is part of the results, and stays what it was.
+    order_grid: Grid,
+    order_cell: Vec<u32>,
+    order_start: Vec<u32>,
+    order: Vec<u32>,
     cell_start: Vec<u32>,
     cell_particles: Vec<u32>,
     /// The positions in cell order (`cell_particles`), so that a cell's candidates are read contiguously.
@@ -164,12 +233,12 @@ pub struct NeighbourList {
     outer: Rows,
     inner: Rows,
     reference: Vec<DVec2>,
-    /// For every cell, its 3 x 3 block as runs of consecutive cells (whose particles are contiguous in
+    /// For every cell, its block of (2 REACH + 1)^2 cells as runs of consecutive cells (whose particles are contiguous in
     /// `cell_particles`) with one periodic image each, in increasing order: `runs[run_start[c]..
     /// run_start[c + 1]]`.
     runs: Vec<CellRun>,
     run_start: Vec<u32>,
-    /// A periodic axis with fewer than three cells: a cell's block holds a cell at two images, so the
+    /// A periodic axis with fewer than 2 REACH + 1 cells: a block holds a cell at two images, so the
     /// rows take every pair's minimum image instead of the run's image.
     ambiguous_images: bool,
     builds: u64,
@@ -190,18 +259,18 @@ impl NeighbourList {
                 return Err(NeighbourError::PeriodTooShort { axis: name, length, radius: search });
             }
         }
-        let nx = ((size.x / search).floor() as usize).max(1);
-        let ny = ((size.y / search).floor() as usize).max(1);
-        let cells = [nx, ny];
-        let cell_size = DVec2::new(size.x / nx as f64, size.y / ny as f64);
+        let grid = Grid::new(&domain, search / REACH as f64);
         let mut list = Self {
             domain,
             radius,
             inner_radius: radius,
             skin,
-            cells,
-            cell_size,
-            cell_start: vec![0; nx * ny + 1],
+            grid,
+            order_grid: Grid::new(&domain, search),
+            order_cell: Vec::new(),
+            order_start: Vec::new(),
+            order: Vec::new(),
+            cell_start: Vec::new(),
             cell_particles: Vec::new(),
             sorted_positions: Vec::new(),
             particle_cell: Vec::new(),
@@ -211,7 +280,7 @@ impl NeighbourList {
             reference: Vec::new(),
             runs: Vec::new(),
             run_start: Vec::new(),
-            ambiguous_images: (0..2).any(|a| domain.periodic[a] && cells[a] < 3),
+            ambiguous_images: (0..2).any(|a| domain.periodic[a] && grid.cells[a] < 2 * REACH + 1),
             builds: 0,
         };
         list.tabulate_neighbour_cells();
@@ -235,16 +304,16 @@ impl NeighbourList {
         self.inner_radius < self.radius
     }
 
-    /// Precomputes, for every cell, the distinct cells of its 3 x 3 block (wrapped on periodic axes,
+    /// Precomputes, for every cell, the distinct cells of its block (wrapped on periodic axes,
     /// clipped on the others), so that a short periodic axis never visits a cell twice, merged into runs
     /// of consecutive cells seen through the same periodic image.
     fn tabulate_neighbour_cells(&mut self) {
-        let [nx, ny] = self.cells;
+        let [nx, ny] = self.grid.cells;
         let size = self.domain.size();
         // The cells of one axis around `c` with the shift that brings their particles next to `c`'s.
         let axis_cells = |c: usize, n: usize, periodic: bool, length: f64| -> Vec<(usize, f64)> {
-            let mut out: Vec<(usize, f64)> = Vec::with_capacity(3);
-            for d in -1i64..=1 {
+            let mut out: Vec<(usize, f64)> = Vec::with_capacity(2 * REACH + 1);
+            for d in -(REACH as i64)..=REACH as i64 {
                 let k = c as i64 + d;
                 let (k, shift) = if (0..n as i64).contains(&k) {
                     (k, 0.0)
@@ -266,7 +335,7 @@ impl NeighbourList {
         for cy in 0..ny {
             for cx in 0..nx {
                 self.run_start.push(self.runs.len() as u32);
-                let mut block = Vec::with_capacity(9);
+                let mut block = Vec::with_capacity((2 * REACH + 1).pow(2));
                 for (ky, sy) in axis_cells(cy, ny, self.domain.periodic[1], size.y) {
                     for (kx, sx) in axis_cells(cx, nx, self.domain.periodic[0], size.x) {
                         block.push(((ky * nx + kx) as u32, DVec2::new(sx, sy)));
@@ -304,12 +373,12 @@ impl NeighbourList {
 
     /// Number of cells along x and y.
     pub fn cells(&self) -> [usize; 2] {
-        self.cells
+        self.grid.cells
     }
 
     /// Cell side along x and y (m).
     pub fn cell_size(&self) -> DVec2 {
-        self.cell_size
+        self.grid.cell_size
     }
 
     /// Number of particles at the last build.
@@ -320,15 +389,6 @@ impl NeighbourList {
     /// Whether the list is empty.
     pub fn is_empty(&self) -> bool {
         self.outer.counts.is_empty()
-    }
-
-    #[inline]
-    fn cell_of(&self, p: DVec2) -> usize {
-        let rel = (p - self.domain.min) / self.cell_size;
-        // Positions exactly on the upper bound of a closed axis belong to the last cell.
-        let cx = (rel.x.floor().max(0.0) as usize).min(self.cells[0] - 1);
-        let cy = (rel.y.floor().max(0.0) as usize).min(self.cells[1] - 1);
-        cy * self.cells[0] + cx
     }
 
     /// Rebuilds the cell list and the candidate rows for `positions` (already wrapped on periodic axes).
@@ -352,10 +412,8 @@ impl NeighbourList {
         }
     }
 
-    /// Validates `positions` and sorts them into cells (a stable counting sort: within a cell, particles
-    /// stay in index order), filling `particle_cell`, `cell_start`, `cell_particles` and
-    /// `sorted_positions`.
-    fn sort_into_cells(&mut self, positions: &[DVec2]) -> Result<(), NeighbourError> {
+    /// Validates `positions`: finite, inside the domain on its closed axes, fewer than 2^31.
+    fn check_positions(&self, positions: &[DVec2]) -> Result<(), NeighbourError> {
         let n = positions.len();
         if n >= INNER_FLAG as usize {
             return Err(NeighbourError::TooManyParticles(n));
@@ -369,33 +427,26 @@ impl NeighbourList {
         let domain = self.domain;
         positions.par_iter().enumerate().try_for_each(|(i, &p)| domain.check_inside(i, p))?;
 
-        let ncells = self.cells[0] * self.cells[1];
+        Ok(())
+    }
+
+    /// Validates `positions` and sorts them into the search grid's cells, filling `particle_cell`,
+    /// `cell_start`, `cell_particles` and `sorted_positions`.
+    fn sort_into_cells(&mut self, positions: &[DVec2]) -> Result<(), NeighbourError> {
+        self.check_positions(positions)?;
+        let (n, domain, grid) = (positions.len(), self.domain, self.grid);
         self.particle_cell.resize(n, 0);
-        {
-            let mut cells = std::mem::take(&mut self.particle_cell);
-            let this = &*self;
-            cells.par_iter_mut().zip(positions.par_iter()).for_each(|(c, &p)| *c = this.cell_of(p) as u32);
-            self.particle_cell = cells;
-        }
-        self.cell_start.clear();
-        self.cell_start.resize(ncells + 1, 0);
-        for &c in &self.particle_cell {
-            self.cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..ncells {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        self.cell_particles.resize(n, 0);
+        self.particle_cell.par_iter_mut().zip(positions).for_each(|(c, &p)| *c = grid.cell_of(domain.min, p));
+        counting_sort(
+            &self.particle_cell,
+            grid.len(),
+            &mut self.cell_start,
+            &mut self.cell_cursor,
+            &mut self.cell_particles,
+        );
         self.sorted_positions.resize(n, DVec2::ZERO);
-        let cursor = &mut self.cell_cursor;
-        cursor.clear();
-        cursor.extend_from_slice(&self.cell_start[..ncells]);
-        for (i, &c) in self.particle_cell.iter().enumerate() {
-            let slot = &mut cursor[c as usize];
-            self.cell_particles[*slot as usize] = i as u32;
-            self.sorted_positions[*slot as usize] = positions[i];
-            *slot += 1;
-        }
+        let order = &self.cell_particles;
+        self.sorted_positions.par_iter_mut().zip(order).for_each(|(q, &i)| *q = positions[i as usize]);
         Ok(())
     }
 
@@ -534,24 +585,25 @@ impl NeighbourList {
         positions.len() == self.reference.len() && 2.0 * self.max_displacement(positions) <= self.skin
     }
 
-    /// Particle indices in cell order at the last build (cells row-major in y then x, particles in index
-    /// order within a cell). Reordering the particle storage by this permutation puts neighbours close
-    /// in memory.
-    pub fn cell_order(&self) -> &[u32] {
-        &self.cell_particles
-    }
-
-    /// The cell order ([`NeighbourList::cell_order`]) of `positions`, without building the candidate
-    /// rows: the rows keep answering for the positions of the last build (reorder the particles by the
-    /// result, then [`NeighbourList::build`]).
+    /// The particle indices of `positions` in cell order: cells at least `radius + skin` wide, row-major in
+    /// y then x, particles in index order within a cell. Reordering the particle storage by this
+    /// permutation puts neighbours close in memory; it depends on the positions only. The candidate rows
+    /// keep answering for the positions of the last build (reorder the particles by the result, then
+    /// [`NeighbourList::build`]).
     pub fn sort_by_cell(&mut self, positions: &[DVec2]) -> Result<&[u32], NeighbourError> {
-        self.sort_into_cells(positions)?;
-        Ok(&self.cell_particles)
+        self.check_positions(positions)?;
+        let (domain, grid) = (self.domain, self.order_grid);
+        self.order_cell.resize(positions.len(), 0);
+        self.order_cell.par_iter_mut().zip(positions).for_each(|(c, &p)| *c = grid.cell_of(domain.min, p));
+        let mut cursor = std::mem::take(&mut self.cell_cursor);
+        counting_sort(&self.order_cell, grid.len(), &mut self.order_start, &mut cursor, &mut self.order);
+        self.cell_cursor = cursor;
+        Ok(&self.order)
     }
 
-    /// The cell index of a position (row-major, y then x).
+    /// The search-grid cell of a position (row-major, y then x).
     pub fn cell_index(&self, p: DVec2) -> usize {
-        self.cell_of(self.domain.wrap(p))
+        self.grid.cell_of(self.domain.min, self.domain.wrap(p)) as usize
     }
 
     /// Builds since the list was made (a cost indicator: how often the skin ran out).

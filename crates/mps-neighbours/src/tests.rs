@@ -69,7 +69,8 @@ fn cells_tile_the_period_exactly() {
     let list = NeighbourList::new(d, 0.155, 0.02).unwrap();
     let [nx, _] = list.cells();
     assert!((list.cell_size().x * nx as f64 - 15.0).abs() < 1e-12);
-    assert!(list.cell_size().x >= 0.175 && list.cell_size().y >= 0.175);
+    // Search cells of at least half the search radius 0.175 m.
+    assert!(list.cell_size().x >= 0.0875 && list.cell_size().y >= 0.0875);
 }
 
 #[test]
@@ -174,12 +175,15 @@ fn inner_rows_and_an_older_valid_list_give_the_same_bits() {
 }
 
 #[test]
-fn cell_order_without_rows_is_the_cell_order_of_a_build() {
+fn cell_order_is_by_cells_of_the_search_radius_then_index() {
     let d = Domain::new(DVec2::ZERO, DVec2::new(3.0, 2.0), [true, true]).unwrap();
     let positions = random_positions(&d, 500, 13);
-    let mut built = NeighbourList::new(d, 0.2, 0.03).unwrap();
-    built.build(&positions).unwrap();
-    let mut sorted = NeighbourList::new(d, 0.2, 0.03).unwrap();
-    sorted.build(&random_positions(&d, 500, 14)).unwrap();
-    assert_eq!(sorted.sort_by_cell(&positions).unwrap(), built.cell_order());
+    let mut list = NeighbourList::new(d, 0.2, 0.03).unwrap();
+    list.build(&random_positions(&d, 500, 14)).unwrap();
+    // Cells of at least 0.23 m: 13 x 8 of them.
+    let h = DVec2::new(3.0 / 13.0, 2.0 / 8.0);
+    let cell = |p: DVec2| ((p.y / h.y).floor() as usize).min(7) * 13 + ((p.x / h.x).floor() as usize).min(12);
+    let mut expected: Vec<u32> = (0..500).collect();
+    expected.sort_by_key(|&i| (cell(positions[i as usize]), i));
+    assert_eq!(list.sort_by_cell(&positions).unwrap(), &expected[..]);
 }
