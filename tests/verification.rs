@@ -117,6 +117,93 @@ fn poiseuille_with_zero_wall_velocity_converges_at_first_order() {
 }
 
 #[test]
+fn couette_start_up_profile_and_wall_shear_follow_the_series() {
+    // Start-up plane Couette flow (cases/couette.ron, 20 particles across, l0 / h = 0.05) against the
+    // separation-of-variables series (Schlichting & Gersten, Boundary-Layer Theory; in
+    // mps_analysis::couette_velocity and couette_wall_shear). The wall shear is the reaction of the step's
+    // pair terms on each plate per unit length, against the nominal channel (no-slip planes on the wall
+    // surfaces), relative to the larger plate's exact shear at that time.
+    // - NoSlip is first order in the wall position: its no-slip planes sit l0/2 beyond each surface, so the
+    //   steady shear is rho nu U / (h + l0), l0/h = 5 % low, and the thinner start-up layer at the moving
+    //   plate doubles that at most: bound 2 l0/h (measured 4.5, 9.3 and 6.9 % at t = 2, 4 and 10 s). The
+    //   profile, compared with its own planes (width h + l0), within l0/h (measured 2.1-3.2 %).
+    // - NoSlipMirror extrapolates the fluid velocity to the surface, exact for a linear profile; it must
+    //   do at least as well as the first-order bound l0/h on the shear (measured 1.7 and 2.5 % at 2 and 4 s;
+    //   it does not converge below about 3 % at the moving plate, docs/validation.md) and l0/(2h) on the
+    //   profile (measured 0.3-0.8 %).
+    let l0_over_h = 0.05;
+    for (model, shear_bound, profile_bound, tag) in [
+        ("NoSlip", 2.0 * l0_over_h, l0_over_h, "couette-noslip"),
+        (r#"{"NoSlipMirror":{"beta_max":6.0}}"#, l0_over_h, 0.5 * l0_over_h, "couette-mirror"),
+    ] {
+        let wall = format!("setup.wall_model={model}");
+        let s = run_case("couette", &[&wall, "time.end=4.0", "setup.sample_times=[1.0,2.0]"], tag);
+        assert_eq!(s["status"], "ok", "{tag}: {s}");
+        let samples = s["metrics"]["wall_shear_at"].as_array().unwrap();
+        assert_eq!(samples.len(), 3, "{tag}: the two sample times and the end");
+        for sample in samples {
+            let e = sample["error"].as_f64().unwrap();
+            assert!(e < shear_bound, "{tag}: wall shear error {e} at {sample}");
+            // The moving plate is held back, the fixed one dragged forward.
+            assert!(sample["top"].as_f64().unwrap() < 0.0 && sample["bottom"].as_f64().unwrap() > 0.0);
+        }
+        let end = metric(&s, "velocity_l2_error");
+        assert!(end < profile_bound, "{tag}: profile error {end}");
+        for sample in s["metrics"]["velocity_l2_error_at"].as_array().unwrap() {
+            let e = sample["error"].as_f64().unwrap();
+            assert!(e < profile_bound, "{tag}: profile error {e} at {sample}");
+        }
+    }
+}
+
+#[test]
+fn the_momentum_budget_of_a_periodic_tunnel_closes_to_rounding() {
+    // A small periodic tunnel (4 m x 2 m, D = 0.6 m, l0 = 0.1, Re 20, 1,040 particles) past its warm-up.
+    // Every term of the fluid's streamwise momentum budget is measured on the pairs the step applies
+    // (the conditioner's force, the exact reaction of the pressure and viscous pair terms on the body and
+    // on both side walls, the collisions, the net force of the fluid-fluid pairs), so the conditioner's
+    // input minus what the body and walls take, plus the fluid pairs, is the momentum change to
+    // rounding: about (particles x steps) eps = 1e3 x 2e2 x 1.1e-16 = 2e-11 of the input, bound 1e-9.
+    // The fluid-fluid term is not zero because the minimum-pressure gradient does not conserve momentum
+    // (a third of the input or more here): without it the conditioner's input does not equal body + walls,
+    // and the test checks that it is really there. Two schemes: the default, and the dummy pressure
+    // without the collision net (the collision and guard terms then vanish).
+    let tunnel = r#"setup.tunnel={"Custom":{"length":4.0,"height":2.0,"center":[2.6,1.0]}}"#;
+    let target = r#"setup.recirculation.conditioner.target={"Uniform":{"velocity":1.0}}"#;
+    let base = [
+        tunnel,
+        target,
+        "setup.diameter=0.6",
+        "setup.velocity=1.0",
+        "viscosity=0.03",
+        "setup.recirculation.conditioner.start=0.5",
+        "setup.recirculation.conditioner.end=1.5",
+        "time.dt=0.01",
+        "time.end=6.0",
+        "setup.analysis_start=4.0",
+        "output.recording=false",
+    ];
+    for (extra, tag) in [
+        (&[][..], "budget-default"),
+        (&["pressure.dummy_pressure=true", "collision=null"][..], "budget-dummy"),
+    ] {
+        let overrides: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let s = run_case("cylinder", &overrides, tag);
+        assert_eq!(s["status"], "ok", "{tag}: {s}");
+        let b = &s["metrics"]["momentum_budget"];
+        let term = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("{tag}: {k} missing in {b}"));
+        let conditioner = metric(&s, "cd_conditioner");
+        assert!(conditioner > 1.0, "{tag}: the conditioner drives the flow: {conditioner}");
+        let unexplained = term("unexplained");
+        assert!(unexplained.abs() < 1e-9, "{tag}: unexplained {unexplained} of the input: {b}");
+        assert!(term("cd_fluid_pairs").abs() > 0.1 * conditioner, "{tag}: {b}");
+        // The side walls are tracked and reported.
+        assert!(metric(&s, "cd_side_walls").is_finite());
+        assert!(metric(&s, "momentum_imbalance").is_finite());
+    }
+}
+
+#[test]
 fn a_blow_up_stops_the_run_and_names_step_and_particles() {
     // A step 20 times the stable one (the scene's Courant check switched off) must end with an error that
     // names the step and the particles, recorded in summary.json, not with NaNs in the outputs.

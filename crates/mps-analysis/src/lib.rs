@@ -26,8 +26,9 @@
 //!   [`CylinderAnalysis`] (mean coefficients, base and front pressure coefficients, statistics, Strouhal
 //!   number), in two passes: [`lift_filter_cutoff`] sets the lift filter to twice the shedding frequency of a
 //!   first pass;
-//! - analytic references: [`poiseuille_velocity`] (the transient series of Morris et al. 1997),
-//!   [`decay_rate`] (least-squares slope of `-ln KE`), and the decay rates of the shear wave
+//! - analytic references: [`poiseuille_velocity`] (the transient series of Morris et al. 1997) and its
+//!   wall shear [`poiseuille_wall_shear`], the start-up Couette series [`couette_velocity`] and its wall
+//!   shear [`couette_wall_shear`], [`decay_rate`] (least-squares slope of `-ln KE`), and the decay rates of the shear wave
 //!   ([`shear_wave_decay_rate`]) and the Taylor-Green vortex ([`taylor_green_decay_rate`]).
 //!
 //! Module layering: `series` and `filter` at the bottom, `signal` (unchecked mean and rms, filtered
@@ -52,7 +53,8 @@ pub use cylinder::{
 pub use error::AnalysisError;
 pub use filter::{lowpass_zero_phase, moving_average_centred};
 pub use reference::{
-    decay_rate, poiseuille_velocity, shear_wave_decay_rate, taylor_green_decay_rate, taylor_green_fit_window,
+    couette_velocity, couette_wall_shear, decay_rate, poiseuille_velocity, poiseuille_wall_shear,
+    shear_wave_decay_rate, taylor_green_decay_rate, taylor_green_fit_window,
 };
 pub use series::{after_time, resample_uniform};
 pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};

@@ -1,5 +1,5 @@
-//! Analytic references of the verification setups: the transient Poiseuille series and the decay rate of
-//! a kinetic-energy history.
+//! Analytic references of the verification setups: the transient Poiseuille and start-up Couette series
+//! (velocity and wall shear stress) and the decay rate of a kinetic-energy history.
 
 use std::f64::consts::PI;
 
@@ -21,6 +21,69 @@ pub fn poiseuille_velocity(y: f64, t: f64, width: f64, force: f64, viscosity: f6
         }
     }
     steady - transient
+}
+
+/// Wall shear stress (Pa) of [`poiseuille_velocity`] on either plate, `rho nu du/dy` at `y = 0`:
+/// `rho F W / 2 - rho sum_{k odd} 4 F W / (pi^2 k^2) exp(-k^2 pi^2 nu t / W^2)` (the derivative of the same
+/// series term by term). It rises from 0 to the steady `rho F W / 2`, half the driving force per unit
+/// length. Up to 200 000 odd terms, stopping when a term falls below `1e-16` of the steady value.
+pub fn poiseuille_wall_shear(t: f64, width: f64, force: f64, viscosity: f64, density: f64) -> f64 {
+    let steady = 0.5 * density * force * width;
+    let mut transient = 0.0;
+    for n in 0..200_000 {
+        let k = (2 * n + 1) as f64;
+        let term = 4.0 * density * force * width / (PI * PI * k * k)
+            * (-(k * k) * PI * PI * viscosity * t / (width * width)).exp();
+        transient += term;
+        if term < 1e-16 * steady.abs().max(1e-300) {
+            break;
+        }
+    }
+    steady - transient
+}
+
+/// Start-up plane Couette flow: fluid at rest between a plate at `y = 0` and one at `y = h` that moves
+/// at `wall_speed` (m/s) from `t = 0`. The velocity (m/s) at height `y` (m) and time `t` (s) is the
+/// separation-of-variables series (Schlichting & Gersten, Boundary-Layer Theory, the flow started by a
+/// suddenly moved plate between two walls; also Pozrikidis, Introduction to Theoretical and Computational
+/// Fluid Dynamics):
+/// `u = U y / h + (2 U / pi) sum_{n >= 1} ((-1)^n / n) sin(n pi y / h) exp(-n^2 pi^2 nu t / h^2)`.
+/// Up to 100 000 terms, stopping when the exponential falls below `1e-16`; at `t = 0` the sum is the
+/// slowly converging sine series of `-U y / h` (Gibbs at `y = h`), so use it for `t > 0`.
+pub fn couette_velocity(y: f64, t: f64, height: f64, wall_speed: f64, viscosity: f64) -> f64 {
+    let eta = y / height;
+    let mut transient = 0.0;
+    for n in 1..=100_000 {
+        let k = n as f64;
+        let decay = (-(k * k) * PI * PI * viscosity * t / (height * height)).exp();
+        let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+        transient += sign / k * (k * PI * eta).sin() * decay;
+        if decay < 1e-16 {
+            break;
+        }
+    }
+    wall_speed * (eta + 2.0 / PI * transient)
+}
+
+/// Wall shear stresses (Pa) of [`couette_velocity`], `rho nu du/dy`, on the fixed plate (`y = 0`) and on
+/// the moving plate (`y = h`), both in the direction of the motion (the fluid drags the fixed plate
+/// forward and holds the moving one back with these magnitudes):
+/// `tau_0 = (rho nu U / h) (1 + 2 sum (-1)^n e_n)`, `tau_h = (rho nu U / h) (1 + 2 sum e_n)`,
+/// `e_n = exp(-n^2 pi^2 nu t / h^2)`. Both tend to the steady `rho nu U / h`; at small `t`, `tau_h`
+/// follows Stokes's first problem `rho U sqrt(nu / (pi t))`. For `t > 0`.
+pub fn couette_wall_shear(t: f64, height: f64, wall_speed: f64, viscosity: f64, density: f64) -> (f64, f64) {
+    let (mut fixed, mut moving) = (0.0, 0.0);
+    for n in 1..=100_000 {
+        let k = n as f64;
+        let decay = (-(k * k) * PI * PI * viscosity * t / (height * height)).exp();
+        fixed += if n % 2 == 0 { decay } else { -decay };
+        moving += decay;
+        if decay < 1e-16 {
+            break;
+        }
+    }
+    let steady = density * viscosity * wall_speed / height;
+    (steady * (1.0 + 2.0 * fixed), steady * (1.0 + 2.0 * moving))
 }
 
 /// Least-squares slope of `-ln KE` against time over the `(t, KE)` samples with a positive energy: the
@@ -70,6 +133,45 @@ mod tests {
             let steady = f / (2.0 * nu) * y * (w - y);
             assert!((poiseuille_velocity(y, 1e4, w, f, nu) - steady).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn couette_series_starts_at_rest_reaches_the_linear_profile_and_its_shear_is_its_slope() {
+        let (h, u, nu, rho) = (1.0, 0.05, 0.05, 1000.0);
+        // Early on the fluid in the lower half has not moved; the moving wall's shear is Stokes's.
+        let t = 1e-3 * h * h / nu;
+        for y in [0.1, 0.5] {
+            assert!(couette_velocity(y, t, h, u, nu).abs() < 1e-9 * u, "{y}");
+        }
+        let (fixed, moving) = couette_wall_shear(t, h, u, nu, rho);
+        assert!(fixed.abs() < 1e-9 * moving);
+        let stokes = rho * u * (nu / (PI * t)).sqrt();
+        assert!((moving / stokes - 1.0).abs() < 1e-9, "{moving} {stokes}");
+        // Late: the linear profile and the uniform shear rho nu U / h on both plates.
+        let late = 5.0 * h * h / nu;
+        assert!((couette_velocity(0.3, late, h, u, nu) - 0.3 * u).abs() < 1e-12);
+        let (fixed, moving) = couette_wall_shear(late, h, u, nu, rho);
+        for tau in [fixed, moving] {
+            assert!((tau - rho * nu * u / h).abs() < 1e-12 * tau);
+        }
+        // In between, the shear is rho nu du/dy of the velocity series (one-sided differences at the walls).
+        let (t, dy) = (0.05 * h * h / nu, 1e-6 * h);
+        let (fixed, moving) = couette_wall_shear(t, h, u, nu, rho);
+        let slope_0 = (couette_velocity(dy, t, h, u, nu) - couette_velocity(0.0, t, h, u, nu)) / dy;
+        let slope_h = (couette_velocity(h, t, h, u, nu) - couette_velocity(h - dy, t, h, u, nu)) / dy;
+        assert!((rho * nu * slope_0 / fixed - 1.0).abs() < 1e-4, "{} {fixed}", rho * nu * slope_0);
+        assert!((rho * nu * slope_h / moving - 1.0).abs() < 1e-4, "{} {moving}", rho * nu * slope_h);
+    }
+
+    #[test]
+    fn poiseuille_wall_shear_is_the_slope_of_the_series_and_balances_the_force_when_steady() {
+        let (w, f, nu, rho) = (1.0, 0.02, 0.05, 1000.0);
+        assert!((poiseuille_wall_shear(1e4, w, f, nu, rho) - 0.5 * rho * f * w).abs() < 1e-12);
+        assert!(poiseuille_wall_shear(0.0, w, f, nu, rho).abs() < 1e-5 * rho * f * w);
+        let (t, dy) = (1.0, 1e-6);
+        let slope = poiseuille_velocity(dy, t, w, f, nu) / dy;
+        let tau = poiseuille_wall_shear(t, w, f, nu, rho);
+        assert!((rho * nu * slope / tau - 1.0).abs() < 1e-4, "{} {tau}", rho * nu * slope);
     }
 
     #[test]

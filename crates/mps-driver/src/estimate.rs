@@ -26,6 +26,7 @@ pub(crate) fn estimate_particles(scene: &Scene) -> f64 {
             (h.width / l0 + 2.0 * WALL_ROWS) * (wall_height / l0 + WALL_ROWS)
         }
         Setup::Poiseuille(p) => (p.length / l0) * (p.width / l0 + 2.0 * WALL_ROWS),
+        Setup::Couette(c) => (c.length / l0) * (c.width / l0 + 2.0 * WALL_ROWS),
         Setup::Cylinder(c) => {
             let spec = tunnel_spec(scene, c);
             (spec.length / l0) * (spec.height / l0 + 2.0 * WALL_ROWS)

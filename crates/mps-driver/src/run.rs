@@ -164,9 +164,9 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
     )
     .map_err(|e| SceneError::invalid("setup", "(initial state)", e.to_string()))?;
     simulation.set_forcing(built.forcing);
-    if let Observer::Cylinder(c) = &observer {
-        simulation.track_bodies(&[c.body()]);
-    }
+    simulation
+        .track_bodies(observer.tracked_bodies())
+        .map_err(|e| SceneError::invalid("setup", "(tracked bodies)", e.to_string()))?;
     Ok(Prepared { simulation, observer, counts })
 }
 

@@ -209,6 +209,9 @@ pub enum Setup {
     /// Flow between two plates driven by `body_force`, periodic in x, from rest. Metric
     /// `velocity_l2_error` against the transient series solution.
     Poiseuille(PoiseuilleSetup),
+    /// Start-up plane Couette flow: fluid at rest between plates, the top one moving at `wall_speed` from
+    /// the start, periodic in x. Metrics `velocity_l2_error` and `wall_shear_error` against the series.
+    Couette(CouetteSetup),
     /// Decaying shear wave `u = U sin(2 pi y / L)` in a doubly periodic box. Metric `decay_rate_error`.
     ShearWave(ShearWaveSetup),
     /// The 2-D Taylor-Green vortex `u = -U cos(2 pi x / L) sin(2 pi y / L)`, `v = U sin(2 pi x / L)
@@ -303,6 +306,10 @@ pub struct CylinderSetup {
     /// `15 D / U`.
     #[serde(default)]
     pub analysis_start: Option<f64>,
+    /// How the body force is evaluated. Default `SurfaceIntegral` (docs/validation.md, "Momentum budget",
+    /// for the measurement behind the choice); left out of the written scene when default.
+    #[serde(default, skip_serializing_if = "crate::setups::BodyForceMethod::is_default")]
+    pub body_force: crate::setups::BodyForceMethod,
 }
 
 fn default_tunnel() -> Tunnel {
@@ -361,6 +368,24 @@ pub struct PoiseuilleSetup {
     #[serde(default)]
     pub wall_model: WallModel,
     /// Times (s) at which the profile error is measured besides the end time. Default none.
+    #[serde(default)]
+    pub sample_times: Vec<f64>,
+}
+
+/// Start-up plane Couette flow.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouetteSetup {
+    /// Distance between the wall surfaces (m), a multiple of `spacing`.
+    pub width: f64,
+    /// Period in x (m), a multiple of `spacing`, at least `2 (3.1 + skin) l0`.
+    pub length: f64,
+    /// Speed of the top plate in +x (m/s).
+    pub wall_speed: f64,
+    /// Wall-velocity model of the two plates. Default `NoSlip`.
+    #[serde(default)]
+    pub wall_model: WallModel,
+    /// Times (s) at which the profile error and the wall shear are measured besides the end time.
     #[serde(default)]
     pub sample_times: Vec<f64>,
 }
@@ -489,8 +514,17 @@ impl Scene {
         self.check_setup()
     }
 
-    /// The signs of the cylinder setup's settings (the geometry builders check the lengths).
+    /// The signs of the cylinder and Couette setups' settings (the geometry builders check the lengths).
     fn check_setup(&self) -> Result<(), SceneError> {
+        if let Setup::Couette(c) = &self.setup
+            && c.wall_speed == 0.0
+        {
+            return Err(SceneError::invalid(
+                "setup.wall_speed",
+                c.wall_speed,
+                "must be non-zero: the plate's motion is what drives the flow (e.g. 0.05)",
+            ));
+        }
         if let Setup::Cylinder(c) = &self.setup {
             positive("setup.velocity", c.velocity)?;
             positive("setup.diameter", c.diameter)?;

@@ -59,7 +59,7 @@ impl<'a> Operators<'a> {
 
     /// Whether neighbours of this kind take part in the pressure gradient.
     #[inline]
-    fn carries_pressure(&self, kind: ParticleKind) -> bool {
+    pub(crate) fn carries_pressure(&self, kind: ParticleKind) -> bool {
         self.dummies_carry_pressure || kind.has_pressure()
     }
 
@@ -371,20 +371,20 @@ impl Boundary<'_> {
 
 /// `w a b^T` (column `k` is `a b_k w`): the pair term of the moment matrix and of the velocity gradient.
 #[inline]
-fn outer(a: DVec2, b: DVec2, w: f64) -> DMat2 {
+pub(crate) fn outer(a: DVec2, b: DVec2, w: f64) -> DMat2 {
     DMat2::from_cols(a * b.x * w, a * b.y * w)
 }
 
 /// The inverse of the gradient moment matrix, or the identity where it is near singular (too few
 /// neighbours, or a determinant below 1e-3: on the lattice the matrix is the identity).
 #[inline]
-fn corrective(moment: DMat2, count: usize) -> DMat2 {
+pub(crate) fn corrective(moment: DMat2, count: usize) -> DMat2 {
     if count < 4 || moment.determinant() < 1e-3 { DMat2::IDENTITY } else { moment.inverse() }
 }
 
 /// The scalar pair factor of the pressure gradient for the given form.
 #[inline]
-fn pair_pressure(form: GradientForm, p_i: f64, p_j: f64, min_i: f64) -> f64 {
+pub(crate) fn pair_pressure(form: GradientForm, p_i: f64, p_j: f64, min_i: f64) -> f64 {
     match form {
         GradientForm::MinimumPressure => p_j - min_i,
         GradientForm::Difference => p_j - p_i,

@@ -51,6 +51,7 @@
 mod boundary;
 mod fields;
 mod forces;
+mod reaction;
 mod shifting;
 mod surface;
 
@@ -59,5 +60,6 @@ pub use fields::{Boundary, GradientForm, Operators};
 pub use forces::{BodyForce, CollisionModel, NO_NEIGHBOUR, WallPush};
 pub use mps_core::ReferenceConstants;
 pub use mps_neighbours::NeighbourList;
+pub use reaction::{MAX_REACTION_BODIES, PerBody};
 pub use shifting::ShiftingModel;
 pub use surface::{free_surface_flags, probe_pressure};

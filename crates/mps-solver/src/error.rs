@@ -50,4 +50,12 @@ pub enum SimulationError {
         /// Particles the scene builds.
         scene: usize,
     },
+    /// More bodies were asked to be tracked than one reaction pass accumulates.
+    #[error("{requested} bodies to track, at most {limit} are supported")]
+    TooManyTrackedBodies {
+        /// Bodies asked for.
+        requested: usize,
+        /// The limit, `mps_operators::MAX_REACTION_BODIES`.
+        limit: usize,
+    },
 }

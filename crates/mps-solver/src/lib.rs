@@ -56,6 +56,7 @@ mod checks;
 mod error;
 mod integrate;
 mod params;
+mod reactions;
 mod simulation;
 mod step;
 mod timing;

@@ -5,7 +5,7 @@ use glam::DVec2;
 use mps_conditioner::{Recirculation, RegionForcing};
 use mps_core::{Domain, ParticleKind, Particles, ReferenceConstants};
 use mps_neighbours::NeighbourList;
-use mps_operators::{Boundary, Operators, WallModel};
+use mps_operators::{BodyForce, Boundary, MAX_REACTION_BODIES, Operators, WallModel};
 use mps_pressure::PressureSystem;
 use rayon::prelude::*;
 
@@ -27,6 +27,8 @@ pub struct Simulation {
     pub(crate) timings: PhaseTimes,
     pub(crate) tracked_bodies: Vec<u32>,
     pub(crate) collision_forces: Vec<DVec2>,
+    pub(crate) reaction_forces: Vec<BodyForce>,
+    pub(crate) fluid_forces: BodyForce,
     pub(crate) neighbours: NeighbourList,
     pub(crate) pressure: PressureSystem,
     pub(crate) workspace: Workspace,
@@ -64,6 +66,8 @@ impl Simulation {
             timings: PhaseTimes::default(),
             tracked_bodies: Vec::new(),
             collision_forces: Vec::new(),
+            reaction_forces: Vec::new(),
+            fluid_forces: BodyForce::default(),
             neighbours,
             pressure,
             workspace,
@@ -137,10 +141,45 @@ impl Simulation {
         self.timings = PhaseTimes::default();
     }
 
-    /// Records the collision force on these bodies from now on (see [`Simulation::collision_forces`]).
-    pub fn track_bodies(&mut self, bodies: &[u32]) {
+    /// Records the collision force ([`Simulation::collision_forces`]) and the reaction of the pair terms
+    /// ([`Simulation::reaction_forces`]) on these bodies from now on. At most [`MAX_REACTION_BODIES`]:
+    /// more is refused ([`SimulationError::TooManyTrackedBodies`]) and the tracking is left as it was.
+    pub fn track_bodies(&mut self, bodies: &[u32]) -> Result<(), SimulationError> {
+        if bodies.len() > MAX_REACTION_BODIES {
+            return Err(SimulationError::TooManyTrackedBodies {
+                requested: bodies.len(),
+                limit: MAX_REACTION_BODIES,
+            });
+        }
         self.tracked_bodies = bodies.to_vec();
         self.collision_forces = vec![DVec2::ZERO; bodies.len()];
+        self.reaction_forces = vec![BodyForce::default(); bodies.len()];
+        Ok(())
+    }
+
+    /// The force (N/m) on each body of [`Simulation::tracked_bodies`] (in that order) that the fluid lost to
+    /// it in the last step: the exact reaction of the pressure-gradient pair terms (at `r*`, with the
+    /// step's gradient form, dummy pressure and `P_hat`) and of the viscous pair terms (at `r^n`) between
+    /// the fluid and the body's wall and dummy particles. The collision part is
+    /// [`Simulation::collision_forces`].
+    pub fn reaction_forces(&self) -> &[BodyForce] {
+        &self.reaction_forces
+    }
+
+    /// Total pressure-gradient and viscous force on the fluid in the last step (N/m), measured only while
+    /// bodies are tracked. Plus the reactions on every body, it is the net force of the fluid-fluid pair
+    /// terms, which the minimum-pressure gradient does not conserve.
+    pub fn fluid_forces(&self) -> BodyForce {
+        self.fluid_forces
+    }
+
+    /// Total momentum of the fluid per unit span (kg m/s per m), `sum rho l0^2 u_i`.
+    pub fn fluid_momentum(&self) -> DVec2 {
+        let p = &self.particles;
+        let m = self.particle_mass();
+        mps_core::deterministic_sum(p.len(), |i| {
+            if p.kind[i] == ParticleKind::Fluid { m * p.velocity[i] } else { DVec2::ZERO }
+        })
     }
 
     /// Bodies whose collision forces are recorded each step.

@@ -38,6 +38,9 @@ impl Simulation {
         timer.lap(&mut self.timings.neighbours);
 
         self.explicit_forces();
+        timer.lap(&mut self.timings.explicit);
+        self.viscous_reactions();
+        timer.lap(&mut self.timings.reactions);
         self.predict();
         timer.lap(&mut self.timings.explicit);
         // The one regular rebuild of the step: at r*, where number density, pressure and gradient are
@@ -50,6 +53,9 @@ impl Simulation {
         timer.lap(&mut self.timings.neighbours);
 
         report.solve = self.pressure(&mut timer)?;
+        timer.lap(&mut self.timings.correction);
+        self.pressure_reactions();
+        timer.lap(&mut self.timings.reactions);
         self.correct();
         report.extra_rebuilds += self.shift()?;
         report.wall_pushes = self.guard_walls();

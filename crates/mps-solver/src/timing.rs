@@ -19,6 +19,8 @@ pub struct PhaseTimes {
     pub correction: f64,
     /// Blow-up checks.
     pub checks: f64,
+    /// The reactions of the pair terms on the tracked bodies (`Simulation::reaction_forces`).
+    pub reactions: f64,
 }
 
 /// One stopwatch for a whole step: each [`PhaseTimer::lap`] charges the time since the previous lap to

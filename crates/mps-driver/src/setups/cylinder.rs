@@ -12,6 +12,7 @@ use mps_solver::Simulation;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
+use super::budget::{BodyForceMethod, BudgetHistory, BudgetSeries, MomentumBudget};
 use super::{Built, body_force, geometry_error};
 use crate::scene::{CylinderSetup, Scene, SceneError, SideWalls, Tunnel};
 
@@ -213,6 +214,12 @@ pub struct CylinderObserver {
     /// Force of the collision safety net on the body (N/m): the reaction of the impulses it gives the fluid.
     #[serde(default)]
     force_collision: Vec<DVec2>,
+    /// How the body force is evaluated (absent in checkpoints from before the choice: the surface integral).
+    #[serde(default)]
+    body_force: BodyForceMethod,
+    /// The momentum budget terms, per step.
+    #[serde(default)]
+    budget: BudgetHistory,
 }
 
 /// The figures of a cylinder run.
@@ -229,6 +236,17 @@ pub struct CylinderMetrics {
     /// The conditioner's mean streamwise force over the analysis window, as a drag coefficient.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cd_conditioner: Option<f64>,
+    /// The side walls' mean streamwise force over the analysis window (exact reaction of the pair terms
+    /// plus collisions), as a drag coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cd_side_walls: Option<f64>,
+    /// `(cd_conditioner - body drag - cd_side_walls) / cd_conditioner` with the body drag as reported
+    /// (the mean of `forces.csv`'s `cd` over the window).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub momentum_imbalance: Option<f64>,
+    /// Every term of the momentum budget ([`MomentumBudget`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub momentum_budget: Option<MomentumBudget>,
     /// Smallest distance of a fluid centre from the surface at the end (l0; negative inside).
     pub closest_approach_to_body: f64,
     /// The force analysis.
@@ -275,6 +293,8 @@ impl CylinderObserver {
             reference_pressure: Vec::new(),
             conditioner_force: Vec::new(),
             force_collision: Vec::new(),
+            body_force: c.body_force,
+            budget: BudgetHistory::default(),
         }
     }
 
@@ -299,7 +319,11 @@ impl CylinderObserver {
     }
 
     pub(super) fn observe(&mut self, sim: &Simulation) {
-        let f = body_force(sim, self.body, self.perimeter);
+        let f = match self.body_force {
+            BodyForceMethod::SurfaceIntegral => body_force(sim, self.body, self.perimeter),
+            BodyForceMethod::PairReaction => sim.reaction_forces().first().copied().unwrap_or_default(),
+        };
+        self.budget.observe(sim, self.time.len());
         self.time.push(sim.time);
         self.force_pressure.push(f.pressure);
         self.force_viscous.push(f.viscous);
@@ -386,15 +410,44 @@ impl CylinderObserver {
             let mean = window.iter().sum::<f64>() / window.len() as f64;
             mean / (self.dynamic_pressure() * self.diameter)
         });
+        let budget = self.momentum_budget();
         CylinderMetrics {
             fluid_inside_body: self.fluid_inside_body(sim),
             viscosity: self.viscosity,
             diameter: self.diameter,
             velocity: self.velocity,
             cd_conditioner,
+            cd_side_walls: self
+                .budget
+                .side_walls(self.window(), 1.0 / (self.dynamic_pressure() * self.diameter)),
+            momentum_imbalance: budget.map(|b| b.imbalance_reported),
+            momentum_budget: budget,
             closest_approach_to_body: self.closest_approach(sim),
             analysis: self.analysis(),
         }
+    }
+
+    /// Indices of the history in the analysis window.
+    fn window(&self) -> std::ops::Range<usize> {
+        self.time.partition_point(|t| *t < self.analysis_start)..self.time.len()
+    }
+
+    /// The momentum budget over the analysis window ([`super::budget`]).
+    fn momentum_budget(&self) -> Option<MomentumBudget> {
+        let n = self.time.len();
+        let conditioner: Vec<f64> =
+            (0..n).map(|k| self.conditioner_force.get(k).copied().unwrap_or(0.0)).collect();
+        let body_collision: Vec<f64> = (0..n).map(|k| self.collision(k).x).collect();
+        let reported: Vec<f64> =
+            (0..n).map(|k| (self.force_pressure[k] + self.force_viscous[k] + self.collision(k)).x).collect();
+        let series =
+            BudgetSeries { conditioner: &conditioner, body_collision: &body_collision, reported: &reported };
+        self.budget.budget(
+            self.window(),
+            &self.time,
+            &series,
+            1.0 / (self.dynamic_pressure() * self.diameter),
+        )
     }
 
     /// Refills the history from a run's `forces.csv` (for re-analysis without rerunning). Files from

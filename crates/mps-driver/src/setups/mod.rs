@@ -1,6 +1,8 @@
 //! The verification setups: how each builds its particles ([`build`] -> [`Built`]) and what it measures
 //! ([`Observer`], one variant per setup, and its typed metrics). One file per setup.
 
+mod budget;
+mod couette;
 mod cylinder;
 mod hydrostatic;
 mod metrics;
@@ -8,7 +10,10 @@ mod periodic_box;
 mod poiseuille;
 mod shear_wave;
 mod taylor_green;
+mod wall_shear;
 
+pub use budget::{BodyForceMethod, MomentumBudget};
+pub use couette::{CouetteMetrics, CouetteObserver};
 pub(crate) use cylinder::tunnel_spec;
 pub use cylinder::{CylinderMetrics, CylinderObserver, ForceRow, ForcesAnalysis};
 pub use hydrostatic::{BuoyancyMetrics, HydrostaticMetrics, HydrostaticObserver};
@@ -17,6 +22,7 @@ pub use periodic_box::EnergyObserver;
 pub use poiseuille::{ErrorSample, PoiseuilleMetrics, PoiseuilleObserver};
 pub use shear_wave::ShearWaveMetrics;
 pub use taylor_green::TaylorGreenMetrics;
+pub use wall_shear::WallShearSample;
 
 use crate::scene::{Scene, SceneError, Setup};
 use glam::DVec2;
@@ -71,6 +77,7 @@ pub fn build(scene: &Scene) -> Result<Built, SceneError> {
     match &scene.setup {
         Setup::Hydrostatic(h) => hydrostatic::build(scene, h),
         Setup::Poiseuille(s) => poiseuille::build(scene, s),
+        Setup::Couette(s) => couette::build(scene, s),
         Setup::ShearWave(s) => shear_wave::build(scene, s),
         Setup::TaylorGreen(s) => taylor_green::build(scene, s),
         Setup::Cylinder(c) => cylinder::build(scene, c),
@@ -86,6 +93,8 @@ pub enum Observer {
     Hydrostatic(HydrostaticObserver),
     /// Profile errors at the sample times.
     Poiseuille(PoiseuilleObserver),
+    /// Profile errors and wall shear of the start-up Couette flow.
+    Couette(CouetteObserver),
     /// Force and probe history of a cylinder run.
     Cylinder(Box<CylinderObserver>),
     /// Kinetic energy history of the Taylor-Green vortex.
@@ -101,6 +110,7 @@ impl Observer {
             Setup::Cylinder(c) => Observer::Cylinder(Box::new(CylinderObserver::new(scene, c, built))),
             Setup::Hydrostatic(h) => Observer::Hydrostatic(HydrostaticObserver::new(scene, h, built)),
             Setup::Poiseuille(s) => Observer::Poiseuille(PoiseuilleObserver::new(scene, s)),
+            Setup::Couette(s) => Observer::Couette(CouetteObserver::new(scene, s)),
             Setup::ShearWave(s) => Observer::ShearWave(EnergyObserver::new(scene, s)),
             Setup::TaylorGreen(s) => Observer::TaylorGreen(EnergyObserver::new(scene, s)),
         }
@@ -111,9 +121,19 @@ impl Observer {
         match self {
             Observer::Hydrostatic(o) => o.observe(sim),
             Observer::Poiseuille(o) => o.observe(sim),
+            Observer::Couette(o) => o.observe(sim),
             Observer::ShearWave(o) => o.observe(sim),
             Observer::TaylorGreen(o) => o.observe(sim),
             Observer::Cylinder(o) => o.observe(sim),
+        }
+    }
+
+    /// The bodies whose reaction forces the step must measure for this observer.
+    pub(crate) fn tracked_bodies(&self) -> &'static [u32] {
+        match self {
+            Observer::Cylinder(_) => &budget::TUNNEL_TRACKED,
+            Observer::Poiseuille(_) | Observer::Couette(_) => &wall_shear::CHANNEL_TRACKED,
+            _ => &[],
         }
     }
 
@@ -147,6 +167,7 @@ impl Observer {
         let setup = match self {
             Observer::Hydrostatic(o) => SetupMetrics::Hydrostatic(o.metrics(sim)),
             Observer::Poiseuille(o) => SetupMetrics::Poiseuille(o.metrics(sim)),
+            Observer::Couette(o) => SetupMetrics::Couette(o.metrics(sim)),
             Observer::ShearWave(o) => SetupMetrics::ShearWave(o.shear_wave_metrics()),
             Observer::TaylorGreen(o) => SetupMetrics::TaylorGreen(o.taylor_green_metrics()),
             Observer::Cylinder(o) => SetupMetrics::Cylinder(Box::new(o.metrics(sim))),

@@ -1,12 +1,13 @@
 //! Body-force Poiseuille flow between plates: the velocity profile against the transient series.
 
-use mps_analysis::poiseuille_velocity;
+use mps_analysis::{poiseuille_velocity, poiseuille_wall_shear};
 use mps_core::ParticleKind;
 use mps_geometry::{ChannelSpec, channel};
 use mps_operators::WallModel;
 use mps_solver::Simulation;
 use serde::{Deserialize, Serialize};
 
+use super::wall_shear::WallShearSample;
 use super::{Built, geometry_error};
 use crate::scene::{PoiseuilleSetup, Scene, SceneError};
 
@@ -30,6 +31,12 @@ pub struct PoiseuilleObserver {
     errors: Vec<(f64, f64)>,
     /// Next sample time index.
     next: usize,
+    /// Density (absent in checkpoints from before the wall shear was measured).
+    #[serde(default)]
+    density: f64,
+    /// Wall shear at the sample times.
+    #[serde(default)]
+    shear: Vec<WallShearSample>,
 }
 
 /// The profile error at one sample time.
@@ -50,25 +57,46 @@ pub struct PoiseuilleMetrics {
     pub velocity_l2_error_at: Vec<ErrorSample>,
     /// Where the no-slip planes are.
     pub wall_convention: String,
+    /// The larger relative wall shear error of the two plates at the end, against the nominal channel
+    /// (absent in summaries from before it was measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_shear_error: Option<f64>,
+    /// Wall shear at the sample times and at the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_shear_at: Option<Vec<WallShearSample>>,
 }
 
 impl PoiseuilleObserver {
     pub(super) fn new(scene: &Scene, s: &PoiseuilleSetup) -> Self {
         let mut setup = s.clone();
         setup.sample_times.sort_by(f64::total_cmp);
-        Self { setup, force: scene.body_force.x, viscosity: scene.viscosity, errors: Vec::new(), next: 0 }
+        Self {
+            setup,
+            force: scene.body_force.x,
+            viscosity: scene.viscosity,
+            errors: Vec::new(),
+            next: 0,
+            density: scene.density,
+            shear: Vec::new(),
+        }
     }
 
     pub(super) fn observe(&mut self, sim: &Simulation) {
         let times = &self.setup.sample_times;
         while self.next < times.len() && sim.time + 0.5 * sim.parameters().dt >= times[self.next] {
             self.errors.push((sim.time, self.error(sim)));
+            self.shear.push(self.wall_shear(sim));
             self.next += 1;
         }
     }
 
     pub(super) fn metrics(&self, sim: &Simulation) -> PoiseuilleMetrics {
+        let end = self.wall_shear(sim);
+        let mut wall_shear_at = self.shear.clone();
+        wall_shear_at.push(end);
         PoiseuilleMetrics {
+            wall_shear_error: Some(end.error),
+            wall_shear_at: Some(wall_shear_at),
             velocity_l2_error: self.error(sim),
             velocity_l2_error_at: self
                 .errors
@@ -77,6 +105,16 @@ impl PoiseuilleObserver {
                 .collect(),
             wall_convention: wall_convention(self.setup.wall_model).to_string(),
         }
+    }
+
+    /// The plates' shear of the last step against the series for the nominal channel (both plates are
+    /// dragged forward).
+    fn wall_shear(&self, sim: &Simulation) -> WallShearSample {
+        let (w, f, nu, rho) = (self.setup.width, self.force, self.viscosity, self.density);
+        WallShearSample::measure(sim, self.setup.length, |t| {
+            let tau = poiseuille_wall_shear(t, w, f, nu, rho);
+            (tau, tau)
+        })
     }
 
     /// Relative L2 error of the fluid velocity profile against the series solution, with the no-slip
@@ -106,7 +144,7 @@ impl PoiseuilleObserver {
     }
 }
 
-fn wall_convention(model: WallModel) -> &'static str {
+pub(super) fn wall_convention(model: WallModel) -> &'static str {
     match model {
         WallModel::NoSlip => "walls at the wall-particle layers (width + l0 between the no-slip planes)",
         _ => "walls at the nominal surfaces, half a spacing beyond the last fluid rows",
