@@ -65,6 +65,7 @@ fn broken_scene_files_are_refused_with_the_place_and_the_field() {
     let dir = scratch("scenes");
     let shear = std::fs::read_to_string(case("shear_wave")).unwrap();
     let cylinder = std::fs::read_to_string(case("cylinder")).unwrap();
+    let couette = std::fs::read_to_string(case("couette")).unwrap();
     let rows: Vec<(&str, String, Vec<&str>)> = vec![
         ("syntax", "Scene(name: \"x\", spacing: 0.02,, )".into(), vec!["syntax.ron:1:"]),
         ("empty", String::new(), vec!["empty.ron:"]),
@@ -87,6 +88,7 @@ fn broken_scene_files_are_refused_with_the_place_and_the_field() {
             cylinder.replace("perturbation: Some(()),", "analysis_start: Some(NaN),"),
             vec!["setup.analysis_start"],
         ),
+        ("still plate", couette.replace("wall_speed: 0.05,", "wall_speed: 0.0,"), vec!["setup.wall_speed"]),
         ("name ..", shear.replace("\"shear_wave\"", "\"../x\""), vec!["name", "folder"]),
         ("name absolute", shear.replace("\"shear_wave\"", "\"/abs\""), vec!["name", "folder"]),
         ("not a scene", "[1, 2, 3]".into(), vec!["not a scene.ron:"]),

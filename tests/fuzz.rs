@@ -8,13 +8,14 @@ use mps_driver::Scene;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
-const SCENES: [&str; 6] = [
+const SCENES: [&str; 7] = [
     include_str!("../cases/cylinder.ron"),
     include_str!("../cases/shear_wave.ron"),
     include_str!("../cases/taylor_green.ron"),
     include_str!("../cases/hydrostatic.ron"),
     include_str!("../cases/poiseuille.ron"),
     include_str!("../cases/buoyancy.ron"),
+    include_str!("../cases/couette.ron"),
 ];
 
 /// Values that break parsers and checks.

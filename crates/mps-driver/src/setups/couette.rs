@@ -3,9 +3,7 @@
 
 use glam::DVec2;
 use mps_analysis::{couette_velocity, couette_wall_shear};
-use mps_core::ParticleKind;
 use mps_geometry::{ChannelSpec, channel, ids};
-use mps_operators::WallModel;
 use mps_solver::Simulation;
 use serde::{Deserialize, Serialize};
 
@@ -107,21 +105,9 @@ impl CouetteObserver {
     /// Relative L2 error of the fluid velocity profile against the series, with the no-slip planes placed
     /// according to the wall model (as the Poiseuille setup does).
     fn error(&self, sim: &Simulation) -> f64 {
-        let l0 = sim.constants().spacing;
-        let (offset, width) = match self.setup.wall_model {
-            WallModel::NoSlip => (0.5 * l0, self.setup.width + l0),
-            _ => (0.0, self.setup.width),
-        };
-        let p = &sim.particles;
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..p.len() {
-            if p.kind[i] == ParticleKind::Fluid {
-                let y = p.position[i].y + offset;
-                let exact = couette_velocity(y, sim.time, width, self.setup.wall_speed, self.viscosity);
-                num += (p.velocity[i].x - exact).powi(2);
-                den += exact * exact;
-            }
-        }
-        (num / den.max(1e-300)).sqrt()
+        let (u, nu) = (self.setup.wall_speed, self.viscosity);
+        super::poiseuille::profile_error(sim, self.setup.wall_model, self.setup.width, |y, width| {
+            couette_velocity(y, sim.time, width, u, nu)
+        })
     }
 }

@@ -120,28 +120,36 @@ impl PoiseuilleObserver {
     /// Relative L2 error of the fluid velocity profile against the series solution, with the no-slip
     /// planes placed according to the wall model.
     fn error(&self, sim: &Simulation) -> f64 {
-        let l0 = sim.constants().spacing;
-        let (offset, width) = match self.setup.wall_model {
-            WallModel::NoSlip => (0.5 * l0, self.setup.width + l0),
-            _ => (0.0, self.setup.width),
-        };
-        let p = &sim.particles;
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..p.len() {
-            if p.kind[i] == ParticleKind::Fluid {
-                let exact = poiseuille_velocity(
-                    p.position[i].y + offset,
-                    sim.time,
-                    width,
-                    self.force,
-                    self.viscosity,
-                );
-                num += (p.velocity[i].x - exact).powi(2);
-                den += exact * exact;
-            }
-        }
-        (num / den.max(1e-300)).sqrt()
+        profile_error(sim, self.setup.wall_model, self.setup.width, |y, width| {
+            poiseuille_velocity(y, sim.time, width, self.force, self.viscosity)
+        })
     }
+}
+
+/// Relative L2 error of the fluid's streamwise velocity against `exact(y, width)` for a channel of
+/// nominal `width`, with the no-slip planes placed according to the wall model: NoSlip at the
+/// wall-particle layers (`y` shifted by l0/2, width + l0), the others at the nominal surfaces.
+pub(super) fn profile_error(
+    sim: &Simulation,
+    model: WallModel,
+    width: f64,
+    exact: impl Fn(f64, f64) -> f64,
+) -> f64 {
+    let l0 = sim.constants().spacing;
+    let (offset, width) = match model {
+        WallModel::NoSlip => (0.5 * l0, width + l0),
+        _ => (0.0, width),
+    };
+    let p = &sim.particles;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..p.len() {
+        if p.kind[i] == ParticleKind::Fluid {
+            let exact = exact(p.position[i].y + offset, width);
+            num += (p.velocity[i].x - exact).powi(2);
+            den += exact * exact;
+        }
+    }
+    (num / den.max(1e-300)).sqrt()
 }
 
 pub(super) fn wall_convention(model: WallModel) -> &'static str {
