@@ -19,8 +19,14 @@ pub struct PhaseTimes {
     pub correction: f64,
     /// Blow-up checks.
     pub checks: f64,
-    /// The reactions of the pair terms on the tracked bodies (`Simulation::reaction_forces`).
+    /// The reactions of the pair terms on the tracked bodies (`Simulation::reaction_forces`). Left out
+    /// when zero (no tracked bodies, and summaries from before the phase existed rewrite unchanged).
+    #[serde(skip_serializing_if = "is_zero")]
     pub reactions: f64,
+}
+
+fn is_zero(t: &f64) -> bool {
+    *t == 0.0
 }
 
 /// One stopwatch for a whole step: each [`PhaseTimer::lap`] charges the time since the previous lap to
