@@ -85,6 +85,7 @@ mod tests {
             include_str!("../../../cases/shear_wave.ron"),
             include_str!("../../../cases/taylor_green.ron"),
             include_str!("../../../cases/buoyancy.ron"),
+            include_str!("../../../cases/couette.ron"),
         ];
         let mut scenes: Vec<Scene> = cases.iter().map(|t| Scene::from_ron(t, "case").unwrap()).collect();
         let mut fine = scenes[0].clone();
