@@ -26,6 +26,7 @@ pub(crate) fn estimate_particles(scene: &Scene) -> f64 {
             (h.width / l0 + 2.0 * WALL_ROWS) * (wall_height / l0 + WALL_ROWS)
         }
         Setup::Poiseuille(p) => (p.length / l0) * (p.width / l0 + 2.0 * WALL_ROWS),
+        Setup::Couette(c) => (c.length / l0) * (c.width / l0 + 2.0 * WALL_ROWS),
         Setup::Cylinder(c) => {
             let spec = tunnel_spec(scene, c);
             (spec.length / l0) * (spec.height / l0 + 2.0 * WALL_ROWS)
@@ -84,6 +85,7 @@ mod tests {
             include_str!("../../../cases/shear_wave.ron"),
             include_str!("../../../cases/taylor_green.ron"),
             include_str!("../../../cases/buoyancy.ron"),
+            include_str!("../../../cases/couette.ron"),
         ];
         let mut scenes: Vec<Scene> = cases.iter().map(|t| Scene::from_ron(t, "case").unwrap()).collect();
         let mut fine = scenes[0].clone();

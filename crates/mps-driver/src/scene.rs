@@ -209,6 +209,9 @@ pub enum Setup {
     /// Flow between two plates driven by `body_force`, periodic in x, from rest. Metric
     /// `velocity_l2_error` against the transient series solution.
     Poiseuille(PoiseuilleSetup),
+    /// Start-up plane Couette flow: fluid at rest between plates, the top one moving at `wall_speed` from
+    /// the start, periodic in x. Metrics `velocity_l2_error` and `wall_shear_error` against the series.
+    Couette(CouetteSetup),
     /// Decaying shear wave `u = U sin(2 pi y / L)` in a doubly periodic box. Metric `decay_rate_error`.
     ShearWave(ShearWaveSetup),
     /// The 2-D Taylor-Green vortex `u = -U cos(2 pi x / L) sin(2 pi y / L)`, `v = U sin(2 pi x / L)
@@ -310,6 +313,10 @@ pub struct CylinderSetup {
     /// sets `Some(())`, all defaults. Why a run stopped is `stop_reason` in `summary.json`.
     #[serde(default)]
     pub stop_when_converged: Option<mps_analysis::SettlingRule>,
+    /// How the body force is evaluated. Default `SurfaceIntegral` (docs/validation.md, "Momentum budget",
+    /// for the measurement behind the choice); left out of the written scene when default.
+    #[serde(default, skip_serializing_if = "crate::setups::BodyForceMethod::is_default")]
+    pub body_force: crate::setups::BodyForceMethod,
 }
 
 fn default_tunnel() -> Tunnel {
@@ -368,6 +375,24 @@ pub struct PoiseuilleSetup {
     #[serde(default)]
     pub wall_model: WallModel,
     /// Times (s) at which the profile error is measured besides the end time. Default none.
+    #[serde(default)]
+    pub sample_times: Vec<f64>,
+}
+
+/// Start-up plane Couette flow.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouetteSetup {
+    /// Distance between the wall surfaces (m), a multiple of `spacing`.
+    pub width: f64,
+    /// Period in x (m), a multiple of `spacing`, at least `2 (3.1 + skin) l0`.
+    pub length: f64,
+    /// Speed of the top plate in +x (m/s).
+    pub wall_speed: f64,
+    /// Wall-velocity model of the two plates. Default `NoSlip`.
+    #[serde(default)]
+    pub wall_model: WallModel,
+    /// Times (s) at which the profile error and the wall shear are measured besides the end time.
     #[serde(default)]
     pub sample_times: Vec<f64>,
 }
@@ -496,8 +521,17 @@ impl Scene {
         self.check_setup()
     }
 
-    /// The signs of the cylinder setup's settings (the geometry builders check the lengths).
+    /// The signs of the cylinder and Couette setups' settings (the geometry builders check the lengths).
     fn check_setup(&self) -> Result<(), SceneError> {
+        if let Setup::Couette(c) = &self.setup
+            && c.wall_speed == 0.0
+        {
+            return Err(SceneError::invalid(
+                "setup.wall_speed",
+                c.wall_speed,
+                "must be non-zero: the plate's motion is what drives the flow (e.g. 0.05)",
+            ));
+        }
         if let Setup::Cylinder(c) = &self.setup {
             positive("setup.velocity", c.velocity)?;
             positive("setup.diameter", c.diameter)?;
@@ -542,6 +576,7 @@ impl Scene {
             return Ok(self);
         }
         let mut tree = serde_json::to_value(&self).expect("a scene always serialises");
+        restore_omitted_defaults(&mut tree);
         for assignment in assignments {
             let fail = |message: String| SceneError::Override { assignment: assignment.clone(), message };
             let (path, value) =
@@ -594,6 +629,18 @@ impl Scene {
     }
 }
 
+/// Puts back into an override tree the fields a scene leaves out of its serialised form while they hold
+/// their default (so that the fingerprints of runs from before the field existed still match), so that
+/// `--set` reaches them: `setup.body_force` of a cylinder.
+fn restore_omitted_defaults(tree: &mut serde_json::Value) {
+    if let Some(cylinder) = tree.pointer_mut("/setup/Cylinder").and_then(serde_json::Value::as_object_mut) {
+        cylinder.entry("body_force").or_insert_with(|| {
+            serde_json::to_value(crate::setups::BodyForceMethod::default())
+                .expect("a unit variant serialises")
+        });
+    }
+}
+
 /// The value of a `--set path=value` override: JSON (`3`, `true`, `[1, 2]`, `null`), else RON (`(3.5, 0.3)`,
 /// `(start: 0.5, end: 3.0)`, an enum variant with fields such as `Custom(length: 20.0, height: 5.0, center:
 /// (6.0, 2.5))`, `Some(...)`, `None`), else the text as a string (a unit variant such as `Open`). Enum
@@ -638,8 +685,20 @@ fn override_value(text: &str) -> serde_json::Value {
 
 #[cfg(test)]
 mod tests {
-    use super::override_value;
+    use super::{Scene, Setup, override_value};
+    use crate::setups::BodyForceMethod;
     use serde_json::json;
+
+    #[test]
+    fn the_body_force_method_is_left_out_when_default_and_can_still_be_set() {
+        let scene = Scene::from_ron(include_str!("../../../cases/cylinder.ron"), "cylinder.ron").unwrap();
+        assert!(!scene.to_ron().contains("SurfaceIntegral"), "the default is not written");
+        let set = scene.with_overrides(&["setup.body_force=PairReaction".to_string()]).unwrap();
+        let Setup::Cylinder(c) = &set.setup else { panic!("a cylinder") };
+        assert_eq!(c.body_force, BodyForceMethod::PairReaction);
+        let again = Scene::from_ron(&set.to_ron(), "again.ron").unwrap();
+        assert_eq!(again, set);
+    }
 
     #[test]
     fn override_values_read_json_ron_and_enum_variants() {

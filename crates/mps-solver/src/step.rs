@@ -39,6 +39,9 @@ impl Simulation {
         timer.lap(&mut self.timings.neighbours);
 
         self.explicit_forces();
+        timer.lap(&mut self.timings.explicit);
+        self.viscous_reactions();
+        timer.lap(&mut self.timings.reactions);
         self.predict();
         timer.lap(&mut self.timings.explicit);
         // At r*, where number density, pressure and gradient are evaluated: the list is rebuilt only when
@@ -53,6 +56,9 @@ impl Simulation {
         timer.lap(&mut self.timings.neighbours);
 
         report.solve = self.pressure(&mut timer)?;
+        timer.lap(&mut self.timings.correction);
+        self.pressure_reactions();
+        timer.lap(&mut self.timings.reactions);
         self.correct();
         report.rebuilds += self.shift()?;
         report.wall_pushes = self.guard_walls();
