@@ -314,8 +314,8 @@ pub struct CylinderSetup {
     #[serde(default)]
     pub stop_when_converged: Option<mps_analysis::SettlingRule>,
     /// How the body force is evaluated. Default `SurfaceIntegral` (docs/validation.md, "Momentum budget",
-    /// for the measurement behind the choice); left out of the written scene when default.
-    #[serde(default, skip_serializing_if = "crate::setups::BodyForceMethod::is_default")]
+    /// for the measurement behind the choice).
+    #[serde(default)]
     pub body_force: crate::setups::BodyForceMethod,
 }
 
@@ -576,7 +576,6 @@ impl Scene {
             return Ok(self);
         }
         let mut tree = serde_json::to_value(&self).expect("a scene always serialises");
-        restore_omitted_defaults(&mut tree);
         for assignment in assignments {
             let fail = |message: String| SceneError::Override { assignment: assignment.clone(), message };
             let (path, value) =
@@ -629,18 +628,6 @@ impl Scene {
     }
 }
 
-/// Puts back into an override tree the fields a scene leaves out of its serialised form while they hold
-/// their default (so that the fingerprints of runs from before the field existed still match), so that
-/// `--set` reaches them: `setup.body_force` of a cylinder.
-fn restore_omitted_defaults(tree: &mut serde_json::Value) {
-    if let Some(cylinder) = tree.pointer_mut("/setup/Cylinder").and_then(serde_json::Value::as_object_mut) {
-        cylinder.entry("body_force").or_insert_with(|| {
-            serde_json::to_value(crate::setups::BodyForceMethod::default())
-                .expect("a unit variant serialises")
-        });
-    }
-}
-
 /// The value of a `--set path=value` override: JSON (`3`, `true`, `[1, 2]`, `null`), else RON (`(3.5, 0.3)`,
 /// `(start: 0.5, end: 3.0)`, an enum variant with fields such as `Custom(length: 20.0, height: 5.0, center:
 /// (6.0, 2.5))`, `Some(...)`, `None`), else the text as a string (a unit variant such as `Open`). Enum
@@ -690,9 +677,9 @@ mod tests {
     use serde_json::json;
 
     #[test]
-    fn the_body_force_method_is_left_out_when_default_and_can_still_be_set() {
+    fn the_body_force_method_defaults_to_the_surface_integral_and_can_be_set() {
         let scene = Scene::from_ron(include_str!("../../../cases/cylinder.ron"), "cylinder.ron").unwrap();
-        assert!(!scene.to_ron().contains("SurfaceIntegral"), "the default is not written");
+        assert!(scene.to_ron().contains("body_force: SurfaceIntegral"), "the default is written");
         let set = scene.with_overrides(&["setup.body_force=PairReaction".to_string()]).unwrap();
         let Setup::Cylinder(c) = &set.setup else { panic!("a cylinder") };
         assert_eq!(c.body_force, BodyForceMethod::PairReaction);

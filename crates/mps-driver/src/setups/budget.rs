@@ -29,13 +29,6 @@ pub enum BodyForceMethod {
     PairReaction,
 }
 
-impl BodyForceMethod {
-    /// Whether this is the default (the scene file then leaves it out, so fingerprints of older runs hold).
-    pub fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-}
-
 /// The bodies a tunnel run tracks, in slot order: the cylinder, then the two side walls.
 pub(crate) const TUNNEL_TRACKED: [u32; 3] = [ids::FIRST_BODY, ids::BOTTOM_WALL, ids::TOP_WALL];
 
