@@ -354,7 +354,7 @@ fn collect(cases: &[Case], out: &Path, resolution: f64) -> Result<()> {
         });
     }
     let mut md = String::from(
-        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | wall s | status | cycles | wall pushes | invariants |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| Re | nu (m^2/s) | St | Cd mean | Cl rms | Cl amplitude | particles | steps | simulated s | wall s | status | stopped by | cycles | wall pushes | invariants |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for row in &rows {
         md.push_str(&tables::markdown_line(&tables::cells(row)?));
@@ -432,8 +432,9 @@ mod tests {
         let row = csv.lines().nth(1).expect("one case");
         assert!(row.starts_with("100,3.000e-2,,"), "{row}");
         assert!(
-            row.ends_with(",ok,,0,ok"),
-            "status ok, no cycles in 2 s, no wall pushes, invariants ok: {row}"
+            row.contains(",2.00,") && row.ends_with(",ok,end_time,,0,ok"),
+            "2 s simulated, status ok, stopped by the end time, no cycles in 2 s, no wall pushes, invariants ok: \
+             {row}"
         );
         assert!(out.join("st_vs_re.png").exists());
         let summary = out.join("re100/summary.json");
@@ -469,14 +470,20 @@ mod tests {
         assert_eq!(lines.len(), 3, "header plus the two cases with a summary: {csv}");
         // nu = U D / Re with the default U = 3 m/s, D = 1 m.
         assert!(
-            lines[1].starts_with("100,3.000e-2,0.1880,1.1900,0.1600,0.2000,7092,10000,400.0000,ok,12.0,0,"),
+            lines[1].starts_with("100,3.000e-2,0.1880,1.1900,0.1600,0.2000,7092,10000,0.00,400.0000,ok,,12.0,0,"),
             "{}",
             lines[1]
         );
         assert!(lines[2].contains(",error: blow-up at step 7,"), "{}", lines[2]);
         // No series.csv and no invariant metrics in these summaries: the check says so.
         assert!(lines[1].ends_with("lacks fluid_particles_final or fluid_inside_body; series.csv lacks kinetic_energy or mean_density_ratio"), "{}", lines[1]);
-        assert!(std::fs::read_to_string(out.join("sweep.md")).unwrap().contains("| 1000 |"));
+        let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+        assert!(md.contains("| 1000 |"));
+        // The markdown header has a column for every cell of the csv.
+        let columns = |line: &str| line.matches('|').count() - 1;
+        let md_lines: Vec<&str> = md.lines().collect();
+        assert_eq!(columns(md_lines[0]), SweepRow::HEADER.len(), "{}", md_lines[0]);
+        assert_eq!(columns(md_lines[2]), SweepRow::HEADER.len(), "{}", md_lines[2]);
         assert!(out.join("st_vs_re.svg").exists() && out.join("st_vs_re.png").exists());
         assert_eq!(runner::status_of(&cases[0].dir), Some(runner::Status::Ok));
         assert_eq!(runner::status_of(&cases[2].dir), None);
