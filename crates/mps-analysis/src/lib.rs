@@ -26,6 +26,10 @@
 //!   [`CylinderAnalysis`] (mean coefficients, base and front pressure coefficients, statistics, Strouhal
 //!   number), in two passes: [`lift_filter_cutoff`] sets the lift filter to twice the shedding frequency of a
 //!   first pass;
+//! - [`SlabAverage`]: time-averaged velocity in the bins of a thin slab, and its statistics:
+//!   [`section_statistics`] (mean stream speed, transverse velocity and non-uniformity
+//!   `max |u_j - U_mean| / U_mean` of a cross-section's core) and [`recirculation_length`] (the mean
+//!   wake bubble from the centreline velocity);
 //! - analytic references: [`poiseuille_velocity`] (the transient series of Morris et al. 1997),
 //!   [`decay_rate`] (least-squares slope of `-ln KE`), and the decay rates of the shear wave
 //!   ([`shear_wave_decay_rate`]) and the Taylor-Green vortex ([`taylor_green_decay_rate`]).
@@ -44,6 +48,7 @@ mod series;
 mod shedding;
 mod signal;
 mod stats;
+mod stream;
 
 pub use cylinder::{
     CylinderAnalysis, CylinderCoefficients, CylinderFlow, CylinderRecord, WakeKind, WakeSummary,
@@ -57,3 +62,7 @@ pub use reference::{
 pub use series::{after_time, resample_uniform};
 pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};
 pub use stats::{ForceStatistics, force_statistics, mean, rms_about_mean, std_dev};
+pub use stream::{
+    BinAxis, BinMean, SectionStatistics, Slab, SlabAverage, StreamNormalised, VelocitySample,
+    recirculation_length, section_statistics,
+};

@@ -21,6 +21,46 @@ fn default_true() -> bool {
     true
 }
 
+/// How the conditioner's streamwise acceleration responds to the deficit (the `law` of a scene's
+/// conditioner).
+///
+/// The paper's law is proportional: in a statistically steady tunnel the conditioner must keep feeding
+/// the momentum the body (and walls) take out, `rho H integral(f dx) (U - u_mean) = drag`, so the stream
+/// settles below U by `drag / (rho H a0 (x1 - x0) / 2)` (about 5 % in the paper's tunnel at Re = 100).
+/// [`ConditionerLaw::Integral`] adds integral action on the measured mean deficit, which removes that
+/// steady-state error.
+///
+/// In a RON scene: `law: Paper` (the default) or `law: Integral(gain: None)` /
+/// `law: Integral(gain: Some(0.2))`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ConditionerLaw {
+    /// The seed paper's law, Eqs. 11-12: `du_x/dt = f(x) (U(y) - u_x)`.
+    #[default]
+    Paper,
+    /// The paper's law towards a target raised by `e` (m/s), the integral of the mean deficit:
+    /// `du_x/dt = f(x) (U(y) + e - u_x)`, `de/dt = gain * mean over the region's fluid of (U(y) - u_x)`,
+    /// `e = 0` when the conditioner starts. In a steady state `de/dt = 0`, so the mean deficit is zero:
+    /// the stream holds U while `e` settles where the conditioner's force balances the drag.
+    ///
+    /// The mean u_x over the whole region `[x0, x1]` (every height) is the flux per height `Q / H`,
+    /// the same at every cross-section of an incompressible periodic tunnel: the stream the body sees.
+    Integral {
+        /// Integral gain (1/s). `None` (the default): critical damping of the tunnel's momentum loop,
+        /// `a0 (x1 - x0) / (8 L)` with L the domain's length (see
+        /// [`FlowConditioner::critical_integral_gain`]). Must be positive.
+        #[serde(default)]
+        gain: Option<f64>,
+    },
+}
+
+impl ConditionerLaw {
+    /// Whether this is the paper's law.
+    pub fn is_paper(&self) -> bool {
+        *self == ConditionerLaw::Paper
+    }
+}
+
 /// Scene-file configuration of the flow conditioner (paper section 3.2, Fig. 4).
 ///
 /// In a RON scene:
@@ -47,6 +87,10 @@ pub struct FlowConditionerConfig {
     /// zero (section 3.2: "the transverse component of its velocity is set to zero"). Default `true`.
     #[serde(default = "default_true")]
     pub zero_transverse_at_start: bool,
+    /// The acceleration law. Default [`ConditionerLaw::Paper`], which scenes written before the field
+    /// existed mean.
+    #[serde(default)]
+    pub law: ConditionerLaw,
 }
 
 /// The validated flow conditioner, ready to evaluate: built by [`FlowConditioner::new`].
@@ -60,6 +104,8 @@ pub struct FlowConditionerConfig {
 pub struct FlowConditioner {
     config: FlowConditionerConfig,
     domain: Domain,
+    /// The resolved integral gain (1/s) of [`ConditionerLaw::Integral`]; `None` for the paper's law.
+    integral_gain: Option<f64>,
 }
 
 impl FlowConditioner {
@@ -86,7 +132,35 @@ impl FlowConditioner {
             return Err(ConditionerError::InvalidIntensity { value: intensity });
         }
         config.target.validate()?;
-        Ok(Self { config, domain: *domain })
+        let integral_gain = match config.law {
+            ConditionerLaw::Paper => None,
+            ConditionerLaw::Integral { gain: Some(g) } if g.is_finite() && g > 0.0 => Some(g),
+            ConditionerLaw::Integral { gain: Some(g) } => {
+                return Err(ConditionerError::InvalidGain { value: g });
+            }
+            ConditionerLaw::Integral { gain: None } => {
+                Some(Self::critical_integral_gain(intensity, end - start, domain.size().x))
+            }
+        };
+        Ok(Self { config, domain: *domain, integral_gain })
+    }
+
+    /// The integral gain (1/s) that damps the tunnel's momentum loop critically.
+    ///
+    /// The loop: with the stream's mean u (the flux per height) and the target raise e, the momentum of
+    /// the fluid, `rho L H u`, changes by the conditioner's force `rho H integral(f dx) (U + e - u)` less
+    /// the drag, so `du/dt = lambda (U + e - u) - drag / (rho L H)` with `lambda = a0 (x1 - x0) / (2 L)`
+    /// (the mean of f over the period); with `de/dt = g (U - u)` the deviation obeys
+    /// `x'' + lambda x' + lambda g x = 0`, critically damped for `g = lambda / 4`: no overshoot, and a step
+    /// in the drag is absorbed with the error `(drag / (rho L H)) t exp(-lambda t / 2)`.
+    pub fn critical_integral_gain(intensity: f64, region_length: f64, domain_length: f64) -> f64 {
+        0.25 * 0.5 * intensity * region_length / domain_length
+    }
+
+    /// The resolved integral gain (1/s), `None` for the paper's law.
+    #[inline]
+    pub fn integral_gain(&self) -> Option<f64> {
+        self.integral_gain
     }
 
     /// The configuration it was built from.
@@ -159,6 +233,37 @@ impl FlowConditioner {
             return DVec2::ZERO;
         }
         DVec2::new(f * (self.config.target.velocity_at(position.y) - velocity.x), 0.0)
+    }
+
+    /// The acceleration of [`ConditionerLaw::Integral`] (m/s^2): [`FlowConditioner::acceleration`] towards
+    /// the target raised by `raise` (m/s), `(f(x) (U(y) + raise - u_x), 0)`.
+    #[inline]
+    pub fn raised_acceleration(&self, position: DVec2, velocity: DVec2, raise: f64) -> DVec2 {
+        let f = self.shape(position.x);
+        if f == 0.0 {
+            return DVec2::ZERO;
+        }
+        DVec2::new(f * (self.config.target.velocity_at(position.y) + raise - velocity.x), 0.0)
+    }
+
+    /// The mean deficit `U(y) - u_x` (m/s) of the fluid inside the region `[x0, x1]` (all heights), and the
+    /// number of particles it averages; `None` when the region holds no fluid. The sum goes through
+    /// [`mps_core::deterministic_sum`]: the same bits at any thread count.
+    pub fn mean_deficit(
+        &self,
+        positions: &[DVec2],
+        velocities: &[DVec2],
+        kinds: &[ParticleKind],
+    ) -> Option<f64> {
+        let inside = |i: usize| kinds[i] == ParticleKind::Fluid && self.contains(positions[i].x);
+        let count = (0..positions.len()).into_par_iter().filter(|&i| inside(i)).count();
+        if count == 0 {
+            return None;
+        }
+        let sum = mps_core::deterministic_sum(positions.len(), |i| {
+            if inside(i) { self.config.target.velocity_at(positions[i].y) - velocities[i].x } else { 0.0 }
+        });
+        Some(sum / count as f64)
     }
 
     /// Adds [`FlowConditioner::acceleration`] to `acceleration[i]` (m/s^2) for every fluid particle

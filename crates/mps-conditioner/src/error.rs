@@ -57,6 +57,16 @@ pub enum ConditionerError {
         requirement: &'static str,
     },
 
+    /// The integral gain of `law: Integral` is not a positive finite number.
+    #[error(
+        "conditioner.law.gain = {value} 1/s must be positive and finite; leave it out (gain: None) for the \
+         critical damping a0 (x1 - x0) / (8 L) of the tunnel's momentum loop"
+    )]
+    InvalidGain {
+        /// The configured gain (1/s).
+        value: f64,
+    },
+
     /// The time step is not a positive finite number.
     #[error("time step dt = {dt} s must be positive and finite")]
     InvalidTimeStep {

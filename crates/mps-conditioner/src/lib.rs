@@ -31,6 +31,9 @@
 //! - Section 3.2: `u_y = 0` for a particle crossing x0 in +x ([`FlowConditioner::apply_transverse_reset`]).
 //! - Stability of the explicit damping: `a0 dt <= 0.5` ([`FlowConditioner::check_time_step`]).
 //! - Section 3.3: `du_x/dt = a` for `t < T`, `T = 1.5 U / a` by default, `u_x <= U` ([`WarmUp`]).
+//! - Beyond the paper, [`ConditionerLaw::Integral`]: `du_x/dt = f(x) (U(y) + e - u_x)` with
+//!   `de/dt = gain * mean over the region of (U(y) - u_x)`, which removes the proportional law's
+//!   steady-state deficit `drag / (rho H a0 (x1 - x0) / 2)`; its state `e` is [`ConditionerState`].
 //!
 //! # Example
 //!
@@ -39,7 +42,7 @@
 //! at half of it (Eq. 13); outside the region, not at all.
 //!
 //! ```
-//! use mps_conditioner::{FlowConditioner, FlowConditionerConfig, TargetProfile};
+//! use mps_conditioner::{ConditionerLaw, FlowConditioner, FlowConditionerConfig, TargetProfile};
 //! use mps_core::{DVec2, Domain};
 //!
 //! let domain = Domain::new(DVec2::ZERO, DVec2::new(15.0, 5.0), [true, false])?;
@@ -49,6 +52,7 @@
 //!     intensity: 10.0,
 //!     target: TargetProfile::Uniform { velocity: 3.0 },
 //!     zero_transverse_at_start: true,
+//!     law: ConditionerLaw::Paper,
 //! };
 //! let conditioner = FlowConditioner::new(config, &domain)?;
 //! let u = DVec2::new(2.0, 0.4);
@@ -67,7 +71,7 @@ mod forcing;
 mod profile;
 mod warm_up;
 
-pub use conditioner::{FlowConditioner, FlowConditionerConfig, MAX_INTENSITY_TIME_STEP};
+pub use conditioner::{ConditionerLaw, FlowConditioner, FlowConditionerConfig, MAX_INTENSITY_TIME_STEP};
 pub use error::ConditionerError;
 pub use forcing::RegionForcing;
 pub use profile::{DEFAULT_TARGET_VELOCITY, TargetProfile};
@@ -92,6 +96,15 @@ pub struct RecirculationConfig {
     pub warm_up: WarmUpConfig,
 }
 
+/// The evolving state of the conditioner's law: what a checkpoint must carry for a resumed run to continue
+/// bit for bit. Zero (the default) for the paper's law, and in checkpoints written before the state existed
+/// (which were all paper-law runs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ConditionerState {
+    /// The raise `e` (m/s) of the target of [`ConditionerLaw::Integral`].
+    pub target_raise: f64,
+}
+
 /// The conditioner and its warm-up, switched in time: the warm-up acceleration acts on every fluid
 /// particle while `t < warm_up.duration`, the conditioner afterwards.
 ///
@@ -103,6 +116,8 @@ pub struct Recirculation {
     pub conditioner: FlowConditioner,
     /// The warm-up, resolved with U = the largest target velocity of the conditioner's profile.
     pub warm_up: WarmUp,
+    /// The law's state ([`Recirculation::integrate_law`]).
+    state: ConditionerState,
 }
 
 impl Recirculation {
@@ -110,7 +125,48 @@ impl Recirculation {
     pub fn new(config: &RecirculationConfig, domain: &Domain) -> Result<Self, ConditionerError> {
         let conditioner = FlowConditioner::new(config.conditioner, domain)?;
         let warm_up = WarmUp::new(&config.warm_up, conditioner.target().max_velocity())?;
-        Ok(Self { conditioner, warm_up })
+        Ok(Self { conditioner, warm_up, state: ConditionerState::default() })
+    }
+
+    /// The law's state.
+    #[inline]
+    pub fn state(&self) -> ConditionerState {
+        self.state
+    }
+
+    /// Replaces the law's state (from a checkpoint).
+    pub fn restore_state(&mut self, state: ConditionerState) {
+        self.state = state;
+    }
+
+    /// The conditioner's acceleration under its law with the current state.
+    #[inline]
+    fn conditioned(&self, position: DVec2, velocity: DVec2) -> DVec2 {
+        match self.conditioner.integral_gain() {
+            None => self.conditioner.acceleration(position, velocity),
+            Some(_) => self.conditioner.raised_acceleration(position, velocity, self.state.target_raise),
+        }
+    }
+
+    /// After the accelerations of the step that starts at `t` (s) and lasts `dt` (s) were taken: the
+    /// integral law's update `e += dt gain d`, with `d` the region's mean deficit at the start of the step
+    /// ([`FlowConditioner::mean_deficit`]; forward Euler, like the velocities). Nothing during the
+    /// warm-up (the conditioner is off, and the integral would wind up) or for the paper's law.
+    pub fn integrate_law(
+        &mut self,
+        t: f64,
+        dt: f64,
+        positions: &[DVec2],
+        velocities: &[DVec2],
+        kinds: &[ParticleKind],
+    ) {
+        let Some(gain) = self.conditioner.integral_gain() else { return };
+        if self.is_warming_up(t) {
+            return;
+        }
+        if let Some(deficit) = self.conditioner.mean_deficit(positions, velocities, kinds) {
+            self.state.target_raise += dt * gain * deficit;
+        }
     }
 
     /// Whether the warm-up is active at time `t` (s).
@@ -121,13 +177,13 @@ impl Recirculation {
 
     /// The extra explicit acceleration (m/s^2) of a fluid particle at `position` (m) moving at `velocity`
     /// (m/s), at time `t` (s): `(a, 0)` everywhere while warming up, the conditioner term of Eqs. 10-12
-    /// afterwards.
+    /// (under its [`ConditionerLaw`]) afterwards.
     #[inline]
     pub fn explicit_acceleration(&self, t: f64, position: DVec2, velocity: DVec2) -> DVec2 {
         if self.is_warming_up(t) {
             DVec2::new(self.warm_up.acceleration, 0.0)
         } else {
-            self.conditioner.acceleration(position, velocity)
+            self.conditioned(position, velocity)
         }
     }
 
@@ -145,7 +201,15 @@ impl Recirculation {
         acceleration: &mut [DVec2],
     ) {
         if !self.is_warming_up(t) {
-            self.conditioner.add_acceleration(positions, velocities, kinds, acceleration);
+            if self.conditioner.integral_gain().is_none() {
+                self.conditioner.add_acceleration(positions, velocities, kinds, acceleration);
+                return;
+            }
+            acceleration.par_iter_mut().enumerate().for_each(|(i, acc)| {
+                if kinds[i] == ParticleKind::Fluid {
+                    *acc += self.conditioned(positions[i], velocities[i]);
+                }
+            });
             return;
         }
         let n = acceleration.len();
@@ -211,7 +275,7 @@ impl Recirculation {
             if kinds[i] != ParticleKind::Fluid {
                 return 0.0;
             }
-            mass * self.conditioner.acceleration(positions[i], velocities[i]).x
+            mass * self.conditioned(positions[i], velocities[i]).x
         })
     }
 }

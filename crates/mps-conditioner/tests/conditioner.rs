@@ -1,7 +1,8 @@
 //! Shape function, damping acceleration and its time integration, transverse reset.
 
 use mps_conditioner::{
-    ConditionerError, FlowConditioner, FlowConditionerConfig, MAX_INTENSITY_TIME_STEP, TargetProfile,
+    ConditionerError, ConditionerLaw, FlowConditioner, FlowConditionerConfig, MAX_INTENSITY_TIME_STEP,
+    TargetProfile,
 };
 use mps_core::{DVec2, Domain, ParticleKind};
 
@@ -19,6 +20,7 @@ fn config(start: f64, end: f64, intensity: f64) -> FlowConditionerConfig {
         intensity,
         target: TargetProfile::Uniform { velocity: 3.0 },
         zero_transverse_at_start: true,
+        law: ConditionerLaw::Paper,
     }
 }
 
@@ -294,4 +296,41 @@ fn bulk_acceleration_only_on_fluid() {
     let mut acceleration = vec![DVec2::new(0.0, -9.81); 3];
     c.add_acceleration(&positions, &velocities, &kinds, &mut acceleration);
     assert_eq!(acceleration, [DVec2::new(10.0, -9.81), DVec2::new(0.0, -9.81), DVec2::new(0.0, -9.81)]);
+}
+
+#[test]
+fn the_integral_law_raises_the_target_by_the_integrated_mean_deficit_after_the_warm_up() {
+    use mps_conditioner::{ConditionerState, Recirculation, RecirculationConfig, WarmUpConfig};
+    let law = ConditionerLaw::Integral { gain: Some(0.5) };
+    let integral = RecirculationConfig {
+        conditioner: FlowConditionerConfig { law, ..config(1.0, 3.0, 10.0) },
+        warm_up: WarmUpConfig { acceleration: None, duration: Some(1.0) },
+    };
+    let mut r = Recirculation::new(&integral, &tunnel()).unwrap();
+    // Two fluid particles in the region (deficits 1 and 0.5 m/s), one outside, one wall inside.
+    let positions = [DVec2::new(1.5, 1.0), DVec2::new(2.5, 3.0), DVec2::new(5.0, 1.0), DVec2::new(2.0, 2.0)];
+    let velocities = [DVec2::new(2.0, 0.0), DVec2::new(2.5, 0.0), DVec2::ZERO, DVec2::ZERO];
+    let kinds = [ParticleKind::Fluid, ParticleKind::Fluid, ParticleKind::Fluid, ParticleKind::Wall];
+    assert_eq!(r.conditioner.mean_deficit(&positions, &velocities, &kinds), Some(0.75));
+    // During the warm-up the integral does not wind up.
+    r.integrate_law(0.5, 0.1, &positions, &velocities, &kinds);
+    assert_eq!(r.state(), ConditionerState::default());
+    // After it: e += dt gain d = 0.1 * 0.5 * 0.75.
+    r.integrate_law(1.0, 0.1, &positions, &velocities, &kinds);
+    assert_eq!(r.state().target_raise, 0.1 * 0.5 * 0.75);
+    // The acceleration pulls towards U + e.
+    let (p, u) = (positions[0], velocities[0]);
+    let expected = r.conditioner.shape(p.x) * (3.0 + r.state().target_raise - u.x);
+    assert_eq!(r.explicit_acceleration(1.0, p, u), DVec2::new(expected, 0.0));
+    // The paper's law ignores any state: it has none.
+    let mut paper = Recirculation::new(
+        &RecirculationConfig { conditioner: config(1.0, 3.0, 10.0), ..integral },
+        &tunnel(),
+    )
+    .unwrap();
+    paper.integrate_law(1.0, 0.1, &positions, &velocities, &kinds);
+    assert_eq!(paper.state(), ConditionerState::default());
+    assert_eq!(paper.explicit_acceleration(1.0, p, u), paper.conditioner.acceleration(p, u));
+    // An empty region measures nothing.
+    assert_eq!(r.conditioner.mean_deficit(&positions[2..], &velocities[2..], &kinds[2..]), None);
 }

@@ -1,8 +1,8 @@
 //! Warm-up resolution and switching, configuration validation and the RON form of the configs.
 
 use mps_conditioner::{
-    ConditionerError, DEFAULT_RAMP_TIME, FlowConditioner, FlowConditionerConfig, Recirculation,
-    RecirculationConfig, TargetProfile, WarmUp, WarmUpConfig,
+    ConditionerError, ConditionerLaw, DEFAULT_RAMP_TIME, FlowConditioner, FlowConditionerConfig,
+    Recirculation, RecirculationConfig, TargetProfile, WarmUp, WarmUpConfig,
 };
 use mps_core::{DVec2, Domain, ParticleKind};
 
@@ -17,6 +17,7 @@ fn conditioner_config() -> FlowConditionerConfig {
         intensity: 10.0,
         target: TargetProfile::default(),
         zero_transverse_at_start: true,
+        law: ConditionerLaw::Paper,
     }
 }
 
@@ -130,6 +131,21 @@ fn validation_errors_name_the_field_and_value() {
         FlowConditionerConfig { start: 3.0, end: 0.5, ..conditioner_config() },
         &["conditioner.start", "3", "0.5"],
     );
+    for gain in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+        let law = ConditionerLaw::Integral { gain: Some(gain) };
+        check(
+            FlowConditionerConfig { law, ..conditioner_config() },
+            &["conditioner.law.gain", &gain.to_string()],
+        );
+    }
+    // Without a gain the law damps the tunnel's momentum loop critically: a0 (x1 - x0) / (8 L).
+    let law = ConditionerLaw::Integral { gain: None };
+    let resolved =
+        FlowConditioner::new(FlowConditionerConfig { law, ..conditioner_config() }, &domain).unwrap();
+    let expected = conditioner_config().intensity * (conditioner_config().end - conditioner_config().start)
+        / (8.0 * domain.size().x);
+    assert!((resolved.integral_gain().unwrap() - expected).abs() < 1e-15 * expected);
+    assert_eq!(FlowConditioner::new(conditioner_config(), &domain).unwrap().integral_gain(), None);
     check(
         FlowConditionerConfig { start: 1.0, end: 1.0, ..conditioner_config() },
         &["conditioner.end", "strictly"],
@@ -183,15 +199,21 @@ fn configs_in_ron() {
             intensity: 10.0,
             target: Linear(velocity_at_bottom: 2.0, velocity_at_top: 4.0, bottom: 0.0, top: 4.0),
             zero_transverse_at_start: false,
+            law: Integral(gain: Some(0.25)),
         ),
         warm_up: (acceleration: Some(1.5), duration: Some(4.0)),
     )";
     let config: RecirculationConfig = ron::from_str(full).unwrap();
     assert!(!config.conditioner.zero_transverse_at_start);
+    assert_eq!(config.conditioner.law, ConditionerLaw::Integral { gain: Some(0.25) });
     assert_eq!(config.conditioner.target.velocity_at(2.0), 3.0);
     assert_eq!(config.warm_up.duration, Some(4.0));
     let back: RecirculationConfig = ron::from_str(&ron::to_string(&config).unwrap()).unwrap();
     assert_eq!(back, config);
+
+    // A law's gain may be left out (the critical gain); the paper's law is the default (above).
+    let law: ConditionerLaw = ron::from_str("Integral(gain: None)").unwrap();
+    assert_eq!(law, ConditionerLaw::Integral { gain: None });
 
     // Unknown fields are refused (typos in scene files must not be silently ignored).
     assert!(

@@ -249,6 +249,7 @@ pub fn resume(dir: &Path, end: Option<f64>, options: &RunOptions) -> anyhow::Res
         .simulation
         .restore(checkpoint.particles, checkpoint.time, checkpoint.step)
         .with_context(refused)?;
+    prepared.simulation.restore_conditioner_state(checkpoint.conditioner.unwrap_or_default());
     prepared.observer = checkpoint.observer;
     // Everything checked: from here on the folder changes.
     if end.is_some() {
@@ -447,6 +448,7 @@ impl Loop<'_> {
             wall_seconds: self.carried.wall_before + self.start.elapsed().as_secs_f64(),
             wall_pushes: self.summary.wall_pushes.unwrap_or(0),
             fingerprint: Some(Fingerprint::of(self.scene)),
+            conditioner: simulation.conditioner_state(),
         };
         c.write(self.out)
     }
@@ -592,6 +594,13 @@ fn run_loop(
         Ok(outcome)
     })();
     state.conclude(&simulation, counts);
+    let mut result = result;
+    if let Some((file, text)) = state.observer.final_table() {
+        let written = mps_io::write_atomic(&out.join(file), text.as_bytes());
+        if let (Err(e), Ok(_)) = (written, &result) {
+            result = Err(anyhow::Error::from(e).context(format!("cannot write {file}")));
+        }
+    }
     let mut summary = state.summary;
     match result {
         Ok(Ok(())) => {

@@ -2,7 +2,7 @@
 //! workspace, with the diagnostics read off them. The step itself is in `step.rs`.
 
 use glam::DVec2;
-use mps_conditioner::{Recirculation, RegionForcing};
+use mps_conditioner::{ConditionerState, Recirculation, RegionForcing};
 use mps_core::{Domain, ParticleKind, Particles, ReferenceConstants};
 use mps_neighbours::NeighbourList;
 use mps_operators::{Boundary, Operators, WallModel};
@@ -115,6 +115,18 @@ impl Simulation {
     /// The recirculation (flow conditioner and warm-up), for tunnel scenes.
     pub fn recirculation(&self) -> Option<&Recirculation> {
         self.recirculation.as_ref()
+    }
+
+    /// The state of the conditioner's law (for a checkpoint), `None` without a recirculation.
+    pub fn conditioner_state(&self) -> Option<ConditionerState> {
+        self.recirculation.as_ref().map(Recirculation::state)
+    }
+
+    /// Restores the state of the conditioner's law from a checkpoint (nothing without a recirculation).
+    pub fn restore_conditioner_state(&mut self, state: ConditionerState) {
+        if let Some(r) = self.recirculation.as_mut() {
+            r.restore_state(state);
+        }
     }
 
     /// The region forcing, if any.

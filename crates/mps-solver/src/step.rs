@@ -126,8 +126,10 @@ impl Simulation {
         } else {
             acc.iter_mut().for_each(|a| *a = prm.body_acceleration);
         }
-        if let Some(rec) = &self.recirculation {
+        if let Some(rec) = &mut self.recirculation {
             rec.add_explicit_acceleration(self.time, &p.position, &p.velocity, &p.kind, acc);
+            // The law's state follows the same start-of-step velocities, after they were used.
+            rec.integrate_law(self.time, prm.dt, &p.position, &p.velocity, &p.kind);
         }
         if let Some(f) = &self.forcing {
             f.add_acceleration(self.time, &p.position, &p.kind, acc);

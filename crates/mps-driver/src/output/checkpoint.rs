@@ -32,13 +32,28 @@ impl Fingerprint {
 /// FNV-1a 64 of the scene's RON without its end time: stable across runs, platforms and processes (the
 /// standard library's hasher is randomly keyed).
 fn scene_hash(scene: &Scene) -> String {
+    fnv_hex(&canonical_ron(scene))
+}
+
+fn canonical_ron(scene: &Scene) -> String {
     let mut canonical = scene.clone();
     canonical.time.end = 0.0;
-    let hash = canonical
-        .to_ron()
+    canonical.to_ron()
+}
+
+fn fnv_hex(text: &str) -> String {
+    let hash = text
         .bytes()
         .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
     format!("{hash:016x}")
+}
+
+/// The hash the scene had before the conditioner's `law` field existed (`None` unless it uses the paper's
+/// law, the only one then): a checkpoint of that time continues the same scene.
+fn scene_hash_before_law(scene: &Scene) -> Option<String> {
+    let ron = canonical_ron(scene);
+    let kept: String = ron.split_inclusive('\n').filter(|l| l.trim() != "law: Paper,").collect();
+    (kept.len() < ron.len()).then(|| fnv_hex(&kept))
 }
 
 /// A checkpoint (JSON, whose shortest-round-trip number format restores every f64 exactly).
@@ -66,6 +81,11 @@ pub(crate) struct Checkpoint<P, O> {
     /// Absent in checkpoints written before fingerprints: they resume unchecked, with a note in the summary.
     #[serde(default)]
     pub fingerprint: Option<Fingerprint>,
+    /// The state of the conditioner's law (the integral law's target raise). Absent in checkpoints written
+    /// before the law existed, all of the paper's law, whose state is the default (zero); absent also for
+    /// scenes without a conditioner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditioner: Option<mps_conditioner::ConditionerState>,
 }
 
 impl<P: Serialize, O: Serialize> Checkpoint<P, O> {
@@ -110,7 +130,9 @@ impl<O: for<'de> Deserialize<'de>> Checkpoint<Particles, O> {
             )),
             Some(f) => {
                 let now = Fingerprint::of(scene);
-                if f.scene_hash != now.scene_hash {
+                let same = f.scene_hash == now.scene_hash
+                    || scene_hash_before_law(scene).is_some_and(|h| h == f.scene_hash);
+                if !same {
                     let changed = differences(&f.scene, scene);
                     if !check.force_scene {
                         bail!(
@@ -266,5 +288,23 @@ mod tests {
         assert_ne!(Fingerprint::of(&other).scene_hash, a.scene_hash);
         assert_eq!(a.scene_hash.len(), 16);
         assert_eq!(differences(&a.scene, &other), format!("viscosity 0.01 -> {}", other.viscosity));
+    }
+
+    #[test]
+    fn a_paper_law_scene_also_matches_its_hash_from_before_the_law_field() {
+        let cylinder =
+            || Scene::from_ron(include_str!("../../../../cases/cylinder.ron"), "cylinder").unwrap();
+        let paper = cylinder();
+        let ron = canonical_ron(&paper);
+        assert!(ron.contains("law: Paper,"));
+        // The scene text an earlier program wrote: the same, without the line.
+        let earlier: String = ron.split_inclusive('\n').filter(|l| !l.contains("law: Paper")).collect();
+        assert_eq!(scene_hash_before_law(&paper), Some(fnv_hex(&earlier)));
+        assert_ne!(fnv_hex(&earlier), scene_hash(&paper));
+        let mut integral = cylinder();
+        if let crate::scene::Setup::Cylinder(c) = &mut integral.setup {
+            c.recirculation.conditioner.law = mps_conditioner::ConditionerLaw::Integral { gain: None };
+        }
+        assert_eq!(scene_hash_before_law(&integral), None);
     }
 }

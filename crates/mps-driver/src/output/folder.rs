@@ -75,8 +75,15 @@ pub(crate) fn previous_run(dir: &Path) -> Option<&'static str> {
 
 /// Whether `name` is a file a run writes into its folder (and `--force` may delete).
 fn is_run_output(name: &str) -> bool {
-    const FILES: [&str; 6] =
-        ["scene.ron", "summary.json", "checkpoint.json", "series.csv", "forces.csv", "analysis.json"];
+    const FILES: [&str; 7] = [
+        "scene.ron",
+        "summary.json",
+        "checkpoint.json",
+        "series.csv",
+        "forces.csv",
+        "analysis.json",
+        "stream_profile.csv",
+    ];
     FILES.contains(&name)
         || name == mps_io::FRAMES_DIR
         || (name.starts_with("recording") && name.ends_with(".mcap"))

@@ -12,6 +12,7 @@ use mps_solver::Simulation;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
+use super::stream::{StreamMetrics, StreamSampler};
 use super::{Built, body_force, geometry_error};
 use crate::scene::{CylinderSetup, Scene, SceneError, SideWalls, Tunnel};
 
@@ -213,6 +214,22 @@ pub struct CylinderObserver {
     /// Force of the collision safety net on the body (N/m): the reaction of the impulses it gives the fluid.
     #[serde(default)]
     force_collision: Vec<DVec2>,
+    /// The stream and wake sampler (absent in checkpoints from before it: no stream metrics then).
+    #[serde(default)]
+    stream: Option<StreamSampler>,
+}
+
+/// The stream sampler of a tunnel with a conditioner: the sections' core leaves out the kernel's reach
+/// from each wall (where the wall particles enter the operators).
+fn stream_sampler(
+    scene: &Scene,
+    spec: &TunnelSpec,
+    built: &Built,
+    analysis_start: f64,
+) -> Option<StreamSampler> {
+    let conditioner = built.recirculation?.conditioner;
+    let margin = mps_core::ReferenceConstants::from_lattice(scene.spacing, scene.kernel).max_radius();
+    StreamSampler::new(spec, conditioner.end(), margin, analysis_start).ok()
 }
 
 /// The figures of a cylinder run.
@@ -234,6 +251,12 @@ pub struct CylinderMetrics {
     /// The force analysis.
     #[serde(flatten)]
     pub analysis: CylinderAnalysis,
+    /// The stream the body saw and its wake bubble (absent when no sample fell into the analysis window).
+    #[serde(flatten)]
+    pub stream: Option<StreamMetrics>,
+    /// The integral conditioner law's raise of the target at the end (m/s; absent for the paper's law).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditioner_target_raise: Option<f64>,
 }
 
 /// `analysis.json` of `mps-driver analyse`: the analysis of a run's `forces.csv`.
@@ -252,6 +275,7 @@ impl CylinderObserver {
         let spec = tunnel_spec(scene, c);
         let body = built.geometry.body(ids::FIRST_BODY).expect("the tunnel has its cylinder");
         let warm_up = built.recirculation.map(|r| r.warm_up.duration).unwrap_or(0.0);
+        let analysis_start = c.analysis_start.unwrap_or(warm_up + 15.0 * c.diameter / c.velocity);
         Self {
             body: ids::FIRST_BODY,
             center: spec.cylinder_center,
@@ -266,7 +290,7 @@ impl CylinderObserver {
             // Free-stream reference: 3 D upstream of the centre on the centre line, where potential flow
             // gives Cp = 1 - (1 - (R/x)^2)^2 = 0.055.
             reference_point: spec.cylinder_center - DVec2::new(3.0 * c.diameter, 0.0),
-            analysis_start: c.analysis_start.unwrap_or(warm_up + 15.0 * c.diameter / c.velocity),
+            analysis_start,
             time: Vec::new(),
             force_pressure: Vec::new(),
             force_viscous: Vec::new(),
@@ -275,7 +299,13 @@ impl CylinderObserver {
             reference_pressure: Vec::new(),
             conditioner_force: Vec::new(),
             force_collision: Vec::new(),
+            stream: stream_sampler(scene, &spec, built, analysis_start),
         }
+    }
+
+    /// `stream_profile.csv`, once the sampler has a sample.
+    pub(super) fn stream_profile_csv(&self) -> Option<String> {
+        self.stream.as_ref()?.profile_csv()
     }
 
     /// Body id of the cylinder.
@@ -312,6 +342,9 @@ impl CylinderObserver {
         self.conditioner_force.push(sim.conditioner_force());
         let k = sim.tracked_bodies().iter().position(|&b| b == self.body);
         self.force_collision.push(k.map_or(DVec2::ZERO, |k| sim.collision_forces()[k]));
+        if let Some(s) = self.stream.as_mut() {
+            s.observe(sim);
+        }
     }
 
     /// The row of history index `k`.
@@ -386,6 +419,9 @@ impl CylinderObserver {
             let mean = window.iter().sum::<f64>() / window.len() as f64;
             mean / (self.dynamic_pressure() * self.diameter)
         });
+        let analysis = self.analysis();
+        let stream =
+            self.stream.as_ref().and_then(|s| s.metrics(analysis.coefficients.as_ref(), self.velocity));
         CylinderMetrics {
             fluid_inside_body: self.fluid_inside_body(sim),
             viscosity: self.viscosity,
@@ -393,7 +429,12 @@ impl CylinderObserver {
             velocity: self.velocity,
             cd_conditioner,
             closest_approach_to_body: self.closest_approach(sim),
-            analysis: self.analysis(),
+            analysis,
+            stream,
+            conditioner_target_raise: sim
+                .recirculation()
+                .filter(|r| r.conditioner.integral_gain().is_some())
+                .map(|r| r.state().target_raise),
         }
     }
 

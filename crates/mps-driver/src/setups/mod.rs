@@ -7,6 +7,7 @@ mod metrics;
 mod periodic_box;
 mod poiseuille;
 mod shear_wave;
+mod stream;
 mod taylor_green;
 
 pub(crate) use cylinder::tunnel_spec;
@@ -16,6 +17,7 @@ pub use metrics::{Metrics, SetupMetrics, TimeStepMetrics};
 pub use periodic_box::EnergyObserver;
 pub use poiseuille::{ErrorSample, PoiseuilleMetrics, PoiseuilleObserver};
 pub use shear_wave::ShearWaveMetrics;
+pub use stream::{ProfileRow, ProfileSection, SAMPLE_EVERY, StreamMetrics};
 pub use taylor_green::TaylorGreenMetrics;
 
 use crate::scene::{Scene, SceneError, Setup};
@@ -139,6 +141,14 @@ impl Observer {
         match self {
             Observer::Cylinder(c) => c.last_row().write(w),
             _ => Ok(()),
+        }
+    }
+
+    /// A table the run writes once at its end (file name and text): `stream_profile.csv` of a tunnel.
+    pub(crate) fn final_table(&self) -> Option<(&'static str, String)> {
+        match self {
+            Observer::Cylinder(c) => c.stream_profile_csv().map(|text| ("stream_profile.csv", text)),
+            _ => None,
         }
     }
 
