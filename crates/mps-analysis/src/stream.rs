@@ -180,33 +180,35 @@ impl SlabAverage {
     }
 }
 
-/// The stream over a cross-section, from the bins of its core.
+/// The stream over a cross-section: its mean over the whole section, its spread over the core.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SectionStatistics {
-    /// Mean streamwise velocity `U_mean` (m/s): the mean of the core bins' means (equal widths, so the
-    /// area average over the core).
+    /// Mean streamwise velocity `U_mean` (m/s): the mean of every bin's mean (equal widths, so the area
+    /// average over the section: the flux per height, the bulk speed of blockage corrections). A core
+    /// mean would not do: next to a body the centre is slowed and the sides are sped up.
     pub mean_u: f64,
-    /// Mean transverse velocity (m/s) over the core bins.
+    /// Mean transverse velocity (m/s) over the section.
     pub mean_v: f64,
     /// `max_j |u_j - U_mean| / U_mean` over the core bins (`None` when `U_mean <= 0`).
     pub nonuniformity: Option<f64>,
-    /// Core bins used.
-    pub bins: usize,
+    /// Core bins used for the non-uniformity.
+    pub core_bins: usize,
 }
 
-/// The statistics of a cross-section profile `bins` over its core: the bins lying wholly inside
-/// `[core_low, core_high]` (m), which leaves out the layers next to the walls. `None` when no bin does.
+/// The statistics of a cross-section profile `bins`: the mean over all of them, the non-uniformity over
+/// the core, the bins lying wholly inside `[core_low, core_high]` (m), which leaves out the layers next to
+/// the walls. `None` when no bin is in the core.
 pub fn section_statistics(bins: &[BinMean], core_low: f64, core_high: f64) -> Option<SectionStatistics> {
     let core: Vec<&BinMean> = bins.iter().filter(|b| b.lower >= core_low && b.upper <= core_high).collect();
     if core.is_empty() {
         return None;
     }
-    let n = core.len() as f64;
-    let mean_u = core.iter().map(|b| b.u).sum::<f64>() / n;
-    let mean_v = core.iter().map(|b| b.v).sum::<f64>() / n;
+    let n = bins.len() as f64;
+    let mean_u = bins.iter().map(|b| b.u).sum::<f64>() / n;
+    let mean_v = bins.iter().map(|b| b.v).sum::<f64>() / n;
     let nonuniformity =
         (mean_u > 0.0).then(|| core.iter().map(|b| (b.u - mean_u).abs()).fold(0.0, f64::max) / mean_u);
-    Some(SectionStatistics { mean_u, mean_v, nonuniformity, bins: core.len() })
+    Some(SectionStatistics { mean_u, mean_v, nonuniformity, core_bins: core.len() })
 }
 
 /// The length (in units of `diameter`) of the time-averaged recirculation bubble behind a body whose
@@ -285,13 +287,14 @@ mod tests {
 
     #[test]
     fn the_nonuniformity_is_exact_on_a_synthetic_profile() {
-        // Eight 0.5 m bins; the outer bin on each side is the wall layer (core [0.5, 3.5]). Core bin means
-        // 2.75, 3.0, 3.25, 3.0, 3.0, 3.0 are exact in binary, so U_mean = 3 exactly and the largest
-        // deviation is 0.25: the metric must be 0.25 / 3 to the last bit.
+        // Eight 0.5 m bins; the outer bin on each side is the wall layer (core [0.5, 3.5]). The bin means,
+        // 2.5 | 2.75, 3.0, 3.25, 3.0, 3.0, 3.0 | 3.5, are exact in binary, so U_mean = 24 / 8 = 3 exactly and
+        // the largest core deviation is 0.25: the metric must be 0.25 / 3 to the last bit (the wall bins'
+        // 0.5 stays out of it).
         let core = [2.75, 3.0, 3.25, 3.0, 3.0, 3.0];
         let mut avg = section(8);
         for sample in 0..3 {
-            let mut points = vec![point(4.2, 0.1, 0.0, 0.0), point(4.2, 3.9, 0.5, 0.0)];
+            let mut points = vec![point(4.2, 0.1, 2.5, 0.0), point(4.2, 3.9, 3.5, 0.0)];
             for (j, &u) in core.iter().enumerate() {
                 let y = 0.5 + 0.5 * j as f64 + 0.25;
                 // Two particles whose mean is the bin value, and a transverse velocity of zero mean.
@@ -307,16 +310,17 @@ mod tests {
         assert_eq!(avg.samples(), 3);
         let bins = avg.bin_means();
         assert_eq!(bins.len(), 8);
-        assert_eq!(bins[0].u, 0.0);
+        assert_eq!(bins[0].u, 2.5);
         assert_eq!(bins[3].u, 3.25);
         let stats = section_statistics(&bins, 0.5, 3.5).unwrap();
-        assert_eq!(stats.bins, 6);
+        assert_eq!(stats.core_bins, 6);
         assert_eq!(stats.mean_u, 3.0);
         assert_eq!(stats.mean_v, 0.0);
         assert_eq!(stats.nonuniformity, Some(0.25 / 3.0));
-        // With the wall layers the near-zero wall bin dominates: the core margin matters.
+        // With the wall layers in the core their 0.5 deviation dominates: the core margin matters.
         let all = section_statistics(&bins, 0.0, 4.0).unwrap();
-        assert!(all.nonuniformity.unwrap() > 0.5);
+        assert_eq!(all.mean_u, 3.0);
+        assert_eq!(all.nonuniformity, Some(0.5 / 3.0));
     }
 
     #[test]

@@ -64,8 +64,8 @@ impl ConditionerLaw {
 /// Scene-file configuration of the flow conditioner (paper section 3.2, Fig. 4).
 ///
 /// In a RON scene:
-/// `(start: 0.5, end: 3.0, intensity: 10.0, target: Uniform(velocity: 3.0), zero_transverse_at_start: true)`;
-/// `target` and `zero_transverse_at_start` may be left out.
+/// `(start: 0.5, end: 3.0, intensity: 10.0, target: Uniform(velocity: 3.0), zero_transverse_at_start: true,
+/// law: Paper)`; `target`, `zero_transverse_at_start` and `law` may be left out.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlowConditionerConfig {

@@ -36,12 +36,12 @@ const CENTRELINE_LENGTH: f64 = 10.0;
 pub struct StreamMetrics {
     /// Centre x of the reference section (m), halfway between the conditioner's exit and the body's front.
     pub stream_section_x: f64,
-    /// Mean u_x over the reference section's core (the bins clear of the wall layers).
+    /// Mean u_x over the reference section (`U_mean`, the flux per height: the stream speed).
     pub stream_velocity: f64,
-    /// `max |u_j - U_mean| / U_mean` over the reference section's core bins (null for `U_mean <= 0`). It
-    /// includes the body's own upstream influence (potential flow: `(R/x)^2` on the centreline).
+    /// `max |u_j - U_mean| / U_mean` over the reference section's core bins, those clear of the wall
+    /// layers (null for `U_mean <= 0`). It includes the body's own upstream influence.
     pub stream_nonuniformity: Option<f64>,
-    /// Mean u_y over the reference section's core.
+    /// Mean u_y over the reference section.
     pub stream_transverse_velocity: f64,
     /// The same at the conditioner's exit (the slab starting at its end x1).
     pub exit_velocity: f64,
