@@ -252,4 +252,51 @@ mod tests {
             csv::Reader::from_reader(text.as_bytes()).deserialize().collect::<Result<_, _>>().unwrap();
         assert_eq!(back, vec![row]);
     }
+
+    #[test]
+    fn the_stream_metrics_read_back_from_a_summary_and_older_summaries_read_without_them() {
+        use crate::setups::{CylinderMetrics, Metrics, SetupMetrics};
+        let stream = StreamMetrics {
+            stream_section_x: 4.0,
+            stream_velocity: 2.9,
+            stream_nonuniformity: Some(0.1),
+            stream_transverse_velocity: -1e-4,
+            exit_velocity: 2.95,
+            exit_nonuniformity: None,
+            exit_transverse_velocity: 2e-4,
+            stream_samples: 800,
+            recirculation_length: None,
+            stream_normalised: None,
+        };
+        let cylinder = |stream: Option<StreamMetrics>, raise: Option<f64>| Metrics {
+            setup: Some(SetupMetrics::Cylinder(Box::new(CylinderMetrics {
+                fluid_inside_body: 0,
+                viscosity: 0.03,
+                diameter: 1.0,
+                velocity: 3.0,
+                cd_conditioner: None,
+                closest_approach_to_body: 0.4,
+                analysis: mps_analysis::CylinderAnalysis {
+                    blockage: 0.238,
+                    reynolds: 100.0,
+                    analysis_start: 8.0,
+                    coefficients: None,
+                    analysis_error: Some("too short".into()),
+                },
+                stream,
+                conditioner_target_raise: raise,
+            }))),
+            ..Metrics::default()
+        };
+        let text = serde_json::to_string(&cylinder(Some(stream), Some(0.19))).unwrap();
+        // Null figures stay in the summary as nulls: every cylinder run reports the keys.
+        assert!(text.contains("\"recirculation_length\":null"), "{text}");
+        let back: Metrics = serde_json::from_str(&text).unwrap();
+        let c = back.cylinder().expect("a cylinder's metrics");
+        assert_eq!((c.stream, c.conditioner_target_raise), (Some(stream), Some(0.19)));
+        let old: Metrics =
+            serde_json::from_str(&serde_json::to_string(&cylinder(None, None)).unwrap()).unwrap();
+        let c = old.cylinder().expect("a cylinder's metrics");
+        assert_eq!((c.stream, c.conditioner_target_raise), (None, None));
+    }
 }
