@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::{AnalysisError, CylinderCoefficients};
 
+/// Most bins a [`Slab`] may have: a bin count derived from absurd lengths must not exhaust the memory.
+pub const MAX_BINS: usize = 1 << 20;
+
 /// The axis a [`Slab`] is binned along.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BinAxis {
@@ -126,11 +129,11 @@ impl SlabAverage {
                 requirement: "each upper edge must lie above its lower edge",
             });
         }
-        if slab.bins == 0 {
+        if slab.bins == 0 || slab.bins > MAX_BINS {
             return Err(AnalysisError::InvalidParameter {
                 name: "slab bins",
-                value: 0.0,
-                requirement: "a slab needs at least one bin",
+                value: slab.bins as f64,
+                requirement: "a slab needs at least one bin and at most 2^20",
             });
         }
         let n = slab.bins;
@@ -339,6 +342,7 @@ mod tests {
     fn bad_slabs_are_refused() {
         let good = Slab { x_min: 0.0, x_max: 1.0, y_min: 0.0, y_max: 1.0, bins: 2, along: BinAxis::X };
         assert!(SlabAverage::new(Slab { bins: 0, ..good }).is_err());
+        assert!(SlabAverage::new(Slab { bins: usize::MAX, ..good }).is_err());
         assert!(SlabAverage::new(Slab { x_max: 0.0, ..good }).is_err());
         assert!(SlabAverage::new(Slab { y_min: f64::NAN, ..good }).is_err());
     }
