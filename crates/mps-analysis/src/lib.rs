@@ -28,6 +28,10 @@
 //!   first pass;
 //! - [`SettlingRule`]: the stopping rule of a force-analysis run: the running St and mean Cd have stayed
 //!   within a relative tolerance over the last cycles of a window that holds enough of them;
+//! - [`SlabAverage`]: time-averaged velocity in the bins of a thin slab, and its statistics:
+//!   [`section_statistics`] (mean stream speed, transverse velocity and non-uniformity
+//!   `max |u_j - U_mean| / U_mean` of a cross-section's core) and [`recirculation_length`] (the mean
+//!   wake bubble from the centreline velocity);
 //! - analytic references: [`poiseuille_velocity`] (the transient series of Morris et al. 1997) and its
 //!   wall shear [`poiseuille_wall_shear`], the start-up Couette series [`couette_velocity`] and its wall
 //!   shear [`couette_wall_shear`], [`decay_rate`] (least-squares slope of `-ln KE`), and the decay rates of the shear wave
@@ -67,6 +71,7 @@ mod settling;
 mod shedding;
 mod signal;
 mod stats;
+mod stream;
 
 pub use cylinder::{
     CylinderAnalysis, CylinderCoefficients, CylinderFlow, CylinderRecord, WakeKind, WakeSummary,
@@ -82,3 +87,7 @@ pub use series::{after_time, resample_uniform};
 pub use settling::{REFERENCE_STROUHAL, SettlingCheck, SettlingRule, SettlingVerdict};
 pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};
 pub use stats::{ForceStatistics, force_statistics, mean, rms_about_mean, std_dev};
+pub use stream::{
+    BinAxis, BinMean, SectionStatistics, Slab, SlabAverage, StreamNormalised, VelocitySample,
+    recirculation_length, section_statistics,
+};

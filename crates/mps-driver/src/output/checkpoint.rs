@@ -32,10 +32,17 @@ impl Fingerprint {
 /// FNV-1a 64 of the scene's RON without its end time: stable across runs, platforms and processes (the
 /// standard library's hasher is randomly keyed).
 fn scene_hash(scene: &Scene) -> String {
+    fnv_hex(&canonical_ron(scene))
+}
+
+fn canonical_ron(scene: &Scene) -> String {
     let mut canonical = scene.clone();
     canonical.time.end = 0.0;
-    let hash = canonical
-        .to_ron()
+    canonical.to_ron()
+}
+
+fn fnv_hex(text: &str) -> String {
+    let hash = text
         .bytes()
         .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
     format!("{hash:016x}")
@@ -66,6 +73,11 @@ pub(crate) struct Checkpoint<P, O> {
     /// Absent in checkpoints written before fingerprints: they resume unchecked, with a note in the summary.
     #[serde(default)]
     pub fingerprint: Option<Fingerprint>,
+    /// The state of the conditioner's law (the integral law's target raise). Absent in checkpoints written
+    /// before the law existed, all of the paper's law, whose state is the default (zero); absent also for
+    /// scenes without a conditioner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditioner: Option<mps_conditioner::ConditionerState>,
 }
 
 impl<P: Serialize, O: Serialize> Checkpoint<P, O> {

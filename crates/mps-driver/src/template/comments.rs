@@ -72,6 +72,8 @@ pub(super) const FIELD_COMMENTS: &[(&str, &str)] = &[
     ("setup.Cylinder.recirculation.conditioner.target.Linear.bottom", "Height where the ramp starts (m). Required."),
     ("setup.Cylinder.recirculation.conditioner.target.Linear.top", "Height where the ramp ends (m); must be greater than `bottom`. Required."),
     ("setup.Cylinder.recirculation.conditioner.zero_transverse_at_start", "Whether a fluid particle crossing `start` in the +x direction has its transverse velocity u_y set to zero (section 3.2: \"the transverse component of its velocity is set to zero\"). Default `true`."),
+    ("setup.Cylinder.recirculation.conditioner.law", "The acceleration law. Default `Paper`."),
+    ("setup.Cylinder.recirculation.conditioner.law.Integral.gain", "Integral gain (1/s). Default `None`."),
     ("setup.Cylinder.recirculation.warm_up", "The warm-up (section 3.3). Default `()`."),
     ("setup.Cylinder.recirculation.warm_up.acceleration", "Uniform streamwise acceleration a (m/s^2) applied to every fluid particle during the warm-up. Default `None`."),
     ("setup.Cylinder.recirculation.warm_up.duration", "Duration of the warm-up (s), counted from t = 0. Default `None`."),
