@@ -398,7 +398,10 @@ mod tests {
         let text = String::from_utf8(tables::csv_bytes(&SweepRow::HEADER, &rows).unwrap()).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[1], "100,3.000e-2,,1.2346,,0.5000,1234,5000,20.50,12.3457,ok,converged,,,ok");
-        assert_eq!(lines[2], "47.5,6.316e-2,0.1679,1.2346,,0.5000,1234,5000,20.50,12.3457,ok,converged,10.3,,ok");
+        assert_eq!(
+            lines[2],
+            "47.5,6.316e-2,0.1679,1.2346,,0.5000,1234,5000,20.50,12.3457,ok,converged,10.3,,ok"
+        );
     }
 
     /// The quick path end to end on one Reynolds number, shortened to 2 s (too short for a Strouhal number,
@@ -470,7 +473,8 @@ mod tests {
         assert_eq!(lines.len(), 3, "header plus the two cases with a summary: {csv}");
         // nu = U D / Re with the default U = 3 m/s, D = 1 m.
         assert!(
-            lines[1].starts_with("100,3.000e-2,0.1880,1.1900,0.1600,0.2000,7092,10000,0.00,400.0000,ok,,12.0,0,"),
+            lines[1]
+                .starts_with("100,3.000e-2,0.1880,1.1900,0.1600,0.2000,7092,10000,0.00,400.0000,ok,,12.0,0,"),
             "{}",
             lines[1]
         );

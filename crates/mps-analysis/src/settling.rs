@@ -164,7 +164,12 @@ mod tests {
 
     /// Checks every half reference period of a periodic wake whose estimates follow `st(t)`, `cd(t)`;
     /// the window starts at `start` and holds `st U / D` cycles per second.
-    fn periodic(start: f64, end: f64, st: impl Fn(f64) -> f64, cd: impl Fn(f64) -> f64) -> Vec<SettlingCheck> {
+    fn periodic(
+        start: f64,
+        end: f64,
+        st: impl Fn(f64) -> f64,
+        cd: impl Fn(f64) -> f64,
+    ) -> Vec<SettlingCheck> {
         let interval = SettlingRule::check_interval(1.0, 1.0);
         let mut t = start + interval;
         let mut checks = Vec::new();
@@ -230,7 +235,10 @@ mod tests {
         assert!(!rule.verdict(&checks, 1.0, 1.0).settled);
         let last = checks.len() - 1;
         checks[last].wake = WakeKind::Undetermined;
-        assert_eq!(rule.verdict(&checks, 1.0, 1.0), SettlingVerdict { checks: checks.len(), ..Default::default() });
+        assert_eq!(
+            rule.verdict(&checks, 1.0, 1.0),
+            SettlingVerdict { checks: checks.len(), ..Default::default() }
+        );
     }
 
     #[test]

@@ -259,7 +259,9 @@ impl SceneArgs {
         }
         if self.until_converged {
             let Setup::Cylinder(c) = &mut scene.setup else {
-                anyhow::bail!("--until-converged applies to cylinder scenes only (it reads the lift and drag)");
+                anyhow::bail!(
+                    "--until-converged applies to cylinder scenes only (it reads the lift and drag)"
+                );
             };
             c.stop_when_converged.get_or_insert_with(mps_analysis::SettlingRule::default);
         }
@@ -501,9 +503,10 @@ fn main() -> Result<()> {
             let forces = std::fs::read_to_string(dir.join("forces.csv"))
                 .with_context(|| format!("cannot read {}", dir.join("forces.csv").display()))?;
             let rows = observer.load_forces_csv(&forces).map_err(anyhow::Error::msg)?;
-            let settling_replay = until_converged
-                .then(|| observer.replay_settling(&c.stop_when_converged.unwrap_or_default()));
-            let analysis = mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows, settling_replay };
+            let settling_replay =
+                until_converged.then(|| observer.replay_settling(&c.stop_when_converged.unwrap_or_default()));
+            let analysis =
+                mps_driver::setups::ForcesAnalysis { analysis: observer.analysis(), rows, settling_replay };
             let text = serde_json::to_string_pretty(&analysis)?;
             mps_io::write_atomic(&dir.join("analysis.json"), text.as_bytes())?;
             println!("{text}");

@@ -1,8 +1,8 @@
 //! Running a scene to its end: setup, checks, the time loop, outputs and `summary.json`.
 
 use crate::output::{
-    Checkpoint, CheckpointCheck, Fingerprint, RunLock, SERIES_HEADER, Status, StepRow, StopReason, clear_previous_run,
-    previous_run, row_writer, series_through_step, truncated_csv,
+    Checkpoint, CheckpointCheck, Fingerprint, RunLock, SERIES_HEADER, Status, StepRow, StopReason,
+    clear_previous_run, previous_run, row_writer, series_through_step, truncated_csv,
 };
 pub use crate::output::{Counts, Summary};
 use crate::recording::RunRecording;

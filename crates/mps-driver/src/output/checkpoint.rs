@@ -292,7 +292,8 @@ mod tests {
         let text = include_str!("../../../../cases/cylinder.ron");
         let scene = Scene::from_ron(text, "cylinder").unwrap();
         assert!(!text.contains("stop_when_converged") && scene.to_ron().contains("stop_when_converged"));
-        let old = Fingerprint { scene_hash: "0000000000000000".into(), program: "old".into(), scene: text.into() };
+        let old =
+            Fingerprint { scene_hash: "0000000000000000".into(), program: "old".into(), scene: text.into() };
         let particles = crate::run::prepare(&scene).unwrap().simulation.particles;
         let checkpoint = Checkpoint {
             step: 0,

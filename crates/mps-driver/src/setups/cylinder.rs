@@ -4,7 +4,8 @@
 use crate::output::csv_format::{exp6, fixed6};
 use glam::DVec2;
 use mps_analysis::{
-    CylinderAnalysis, CylinderFlow, CylinderRecord, SettlingCheck, SettlingRule, SettlingVerdict, cylinder_analysis,
+    CylinderAnalysis, CylinderFlow, CylinderRecord, SettlingCheck, SettlingRule, SettlingVerdict,
+    cylinder_analysis,
 };
 use mps_conditioner::{Recirculation, RegionForcing};
 use mps_core::ParticleKind;
@@ -366,7 +367,8 @@ impl CylinderObserver {
     /// [`CylinderObserver::settling_check`] as it was after the first `n` samples.
     fn settling_check_at(&mut self, n: usize, rule: &SettlingRule) -> Option<SettlingVerdict> {
         let (previous, now) = (*self.time.get(n.checked_sub(2)?)?, *self.time.get(n - 1)?);
-        if now < self.analysis_start || !SettlingRule::check_due(previous, now, self.diameter, self.velocity) {
+        if now < self.analysis_start || !SettlingRule::check_due(previous, now, self.diameter, self.velocity)
+        {
             return None;
         }
         let c = self.analysis_of(n).coefficients?;
@@ -596,7 +598,13 @@ impl CylinderObserver {
                 }
             }
         }
-        SettlingReplay { stopped_at: None, samples_used: samples, samples, verdict, analysis: self.analysis() }
+        SettlingReplay {
+            stopped_at: None,
+            samples_used: samples,
+            samples,
+            verdict,
+            analysis: self.analysis(),
+        }
     }
 
     /// The force and probe analysis of the recorded history ([`mps_analysis::cylinder_analysis`]).

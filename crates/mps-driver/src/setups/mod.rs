@@ -132,7 +132,10 @@ impl Observer {
 
     /// After a step, for a scene with a stopping rule: the rule's verdict when a check was due (only a
     /// cylinder's observer has the force history the rule reads).
-    pub(crate) fn settling_check(&mut self, rule: &mps_analysis::SettlingRule) -> Option<mps_analysis::SettlingVerdict> {
+    pub(crate) fn settling_check(
+        &mut self,
+        rule: &mps_analysis::SettlingRule,
+    ) -> Option<mps_analysis::SettlingVerdict> {
         match self {
             Observer::Cylinder(o) => o.settling_check(rule),
             _ => None,
