@@ -433,9 +433,14 @@ fn report_run(
     summary: &mps_driver::Summary,
     out: &Path,
 ) -> Result<()> {
+    let converged = if summary.stop_reason == Some(mps_driver::StopReason::Converged) {
+        " (stopped early: St and Cd settled)"
+    } else {
+        ""
+    };
     writeln!(
         report,
-        "{}: status {}, {} steps, {:.2} s simulated in {:.1} s",
+        "{}: status {}, {} steps, {:.2} s simulated in {:.1} s{converged}",
         scene.name, summary.status, summary.steps, summary.simulated_time, summary.wall_seconds
     )?;
     let m = &summary.metrics;
@@ -462,11 +467,18 @@ fn report_run(
         writeln!(report, "metrics: {}", serde_json::to_string_pretty(m)?)?;
     }
     // The files this run wrote, not the ones a run can write.
-    let written: Vec<&str> =
-        ["summary.json", "series.csv", "forces.csv", "recording.mcap", "particles.pvd", "checkpoint.json"]
-            .into_iter()
-            .filter(|f| out.join(f).exists())
-            .collect();
+    let written: Vec<&str> = [
+        "summary.json",
+        "series.csv",
+        "forces.csv",
+        "stream_profile.csv",
+        "recording.mcap",
+        "particles.pvd",
+        "checkpoint.json",
+    ]
+    .into_iter()
+    .filter(|f| out.join(f).exists())
+    .collect();
     let frames_hint = if scene.output.frames_every == 0 {
         " (ParaView frames with --set output.frames_every=N)"
     } else {

@@ -202,6 +202,7 @@ impl Default for OutputSettings {
 
 /// What is simulated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(clippy::large_enum_variant, reason = "one scene per run, built once: its size is irrelevant")]
 pub enum Setup {
     /// A still water column in an open-top tank under gravity (needs `gravity` and `free_surface`).
     /// Metric `bottom_pressure_error`.
@@ -369,7 +370,7 @@ fn one() -> f64 {
 pub struct PoiseuilleSetup {
     /// Distance between the wall surfaces (m), a multiple of `spacing`.
     pub width: f64,
-    /// Period in x (m), a multiple of `spacing`. Default `10 spacing`... at least `2 (3.1 + skin) l0`.
+    /// Period in x (m), a multiple of `spacing`, at least `2 (3.1 + skin) l0`. Required.
     pub length: f64,
     /// Wall-velocity model of the two plates. Default `NoSlip`.
     #[serde(default)]

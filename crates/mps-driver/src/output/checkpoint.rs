@@ -306,6 +306,7 @@ mod tests {
             wall_seconds: 0.0,
             wall_pushes: 0,
             fingerprint: Some(old),
+            conditioner: None,
         };
         let built = checkpoint.particles.clone();
         let check = CheckpointCheck { scene: &scene, built: &built, force_scene: false };

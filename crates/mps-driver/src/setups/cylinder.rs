@@ -682,7 +682,7 @@ mod tests {
     /// analysed from t = 5 s.
     fn empty_observer() -> CylinderObserver {
         serde_json::from_value(serde_json::json!({
-            "body": 0, "center": [0.0, 0.0], "perimeter": 3.14, "diameter": 1.0, "velocity": 3.0,
+            "body": 0, "center": [0.0, 0.0], "perimeter": 3.0, "diameter": 1.0, "velocity": 3.0,
             "density": 1000.0, "viscosity": 0.03, "blockage": 0.1, "base_point": [0.5, 0.0],
             "front_point": [-0.5, 0.0], "reference_point": [-3.0, 0.0], "analysis_start": 5.0, "time": [],
             "force_pressure": [], "force_viscous": [], "base_pressure": [], "front_pressure": [],

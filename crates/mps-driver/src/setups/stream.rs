@@ -275,7 +275,11 @@ mod tests {
                 diameter: 1.0,
                 velocity: 3.0,
                 cd_conditioner: None,
+                cd_side_walls: None,
+                momentum_imbalance: None,
+                momentum_budget: None,
                 closest_approach_to_body: 0.4,
+                settling: None,
                 analysis: mps_analysis::CylinderAnalysis {
                     blockage: 0.238,
                     reynolds: 100.0,

@@ -32,7 +32,7 @@ pub(super) const FIELD_COMMENTS: &[(&str, &str)] = &[
     ("setup.Hydrostatic.cylinder.construction.Rings.stagger", "Rotate ring `k` by `k / 2` of its angular pitch so the rings are staggered (default false). Default `false`."),
     ("setup.Hydrostatic.cylinder.construction.Rings.fill_interior", "Fill the interior deeper than `3 l0` with dummy particles (default false). Default `false`."),
     ("setup.Poiseuille.width", "Distance between the wall surfaces (m), a multiple of `spacing`. Required."),
-    ("setup.Poiseuille.length", "Period in x (m), a multiple of `spacing`. Required."),
+    ("setup.Poiseuille.length", "Period in x (m), a multiple of `spacing`, at least `2 (3.1 + skin) l0`. Required."),
     ("setup.Poiseuille.wall_model", "Wall-velocity model of the two plates. Default `NoSlip`."),
     ("setup.Poiseuille.wall_model.NoSlipMirror.beta_max", "Cap on `beta`. Default `6.0`."),
     ("setup.Poiseuille.sample_times", "Times (s) at which the profile error is measured besides the end time. Default `[]`."),
