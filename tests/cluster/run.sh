@@ -133,8 +133,12 @@ OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_ov
 grep -q "rank 0 ran 1 cases, 0 failed" "$SCRATCH/mpi.log"
 grep -q "rank 1 ran 1 cases, 0 failed" "$SCRATCH/mpi.log"
 
-# Every column but wall_seconds (the 9th).
-table() { cut -d, -f1-8,10- "$1/sweep.csv"; }
+# Every column but wall_seconds, found by its header name (the table's columns move as it gains some).
+table() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "wall_seconds") skip = i }
+           { line = ""; for (i = 1; i <= NF; i++) if (i != skip) line = line (line == "" ? "" : ",") $i; print line }' \
+    "$1/sweep.csv"
+}
 [ "$(table "$SCRATCH/local" | wc -l)" -eq 3 ] || { echo "local table lacks cases" >&2; cat "$SCRATCH/local/sweep.csv"; exit 1; }
 grep -q ",ok$" "$SCRATCH/local/sweep.csv"
 diff <(table "$SCRATCH/local") <(table "$SCRATCH/slurm") || { echo "Slurm table differs" >&2; exit 1; }
