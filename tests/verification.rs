@@ -388,6 +388,23 @@ fn recirculation_tunnel_keeps_every_particle_and_records_forces() {
     assert!((density - 1.0).abs() < 0.05, "mean number density ratio {density}");
 }
 
+/// Every figure of a cylinder summary reads back through the typed contract the tools use, also for a
+/// run whose analysis window lies in the warm-up (no conditioner input: no momentum budget, rather than
+/// NaN fractions that JSON writes as null).
+#[test]
+fn a_cylinder_summary_of_the_warm_up_reads_back_as_cylinder_metrics() {
+    let (s, out) = run_scene_file(
+        &repo().join("tests/scenes/small_tunnel.ron"),
+        &["time.end=0.1", "setup.analysis_start=0.0"],
+        "warm-up-summary",
+    );
+    assert_eq!(s["status"], "ok", "{s}");
+    assert!(s["metrics"]["momentum_budget"].is_null(), "{}", s["metrics"]);
+    let summary = mps_driver::Summary::read(&out).unwrap();
+    let c = summary.metrics.cylinder().expect("the summary reads back as a cylinder's metrics");
+    assert_eq!(c.fluid_inside_body, 0);
+}
+
 #[test]
 fn submerged_cylinder_feels_its_buoyancy() {
     // A cylinder held in still water: rho g pi D^2 / 4 upward, nothing sideways. At D/dp = 10 the
