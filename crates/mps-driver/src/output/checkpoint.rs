@@ -32,17 +32,10 @@ impl Fingerprint {
 /// FNV-1a 64 of the scene's RON without its end time: stable across runs, platforms and processes (the
 /// standard library's hasher is randomly keyed).
 fn scene_hash(scene: &Scene) -> String {
-    fnv_hex(&canonical_ron(scene))
-}
-
-fn canonical_ron(scene: &Scene) -> String {
     let mut canonical = scene.clone();
     canonical.time.end = 0.0;
-    canonical.to_ron()
-}
-
-fn fnv_hex(text: &str) -> String {
-    let hash = text
+    let hash = canonical
+        .to_ron()
         .bytes()
         .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
     format!("{hash:016x}")
