@@ -137,6 +137,16 @@ fn nonsense_overrides_and_options_are_refused_with_the_field() {
         ("no =", &["time.end"], &["expected path.to.field=value"]),
         ("wrong type", &["spacing=\"abc\""], &["--set spacing"]),
         ("not a structure", &["spacing.x=1"], &["spacing"]),
+        (
+            "reference step zero",
+            &["pressure.source=Mixed(relaxation: 0.05, reference_dt: Some(0.0))"],
+            &["pressure.source.reference_dt", "positive"],
+        ),
+        (
+            "reference step too short",
+            &["pressure.source=Density(relaxation: 0.5, reference_dt: Some(1e-6))"],
+            &["pressure.source.reference_dt", "above 1"],
+        ),
     ];
     for (label, sets, needles) in rows {
         let mut args = vec!["check", shear.as_str()];

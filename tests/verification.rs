@@ -168,6 +168,33 @@ fn couette_start_up_profile_and_wall_shear_follow_the_series() {
 }
 
 #[test]
+fn a_tenth_of_the_time_step_keeps_the_channel_profile_with_a_relaxation_time() {
+    // The cylinder's pressure scheme (mixed source, dummy pressure, corrective matrix) on the Poiseuille
+    // start-up (cases/poiseuille.ron, NoSlip plates, 20 across), to 4 s at its step 0.005 s and at a tenth
+    // of it with the relaxation given for 0.005 s (`reference_dt`): the same correction per second. The
+    // profile error at 20 across is the NoSlip wall's first-order l0/h (5 %; measured 3.5 % at both steps),
+    // and a tenth of the step of a first-order scheme at diffusion number 0.1 moves it by well under 0.5 %
+    // (measured 0.02 points). With the per-step fraction at the tenth step the run is noise (31 % at 0.0005 s,
+    // docs/validation.md, "A smaller time step").
+    let scheme = [
+        "pressure.source=Mixed(relaxation: 0.05, reference_dt: Some(0.005))",
+        "pressure.dummy_pressure=true",
+        "pressure.corrected_gradient=true",
+        "time.end=4.0",
+    ];
+    let mut errors = Vec::new();
+    for (dt, tag) in [("time.dt=0.005", "poiseuille-dt"), ("time.dt=0.0005", "poiseuille-dt-tenth")] {
+        let overrides: Vec<&str> = scheme.iter().copied().chain([dt]).collect();
+        let s = run_case("poiseuille", &overrides, tag);
+        assert_eq!(s["status"], "ok", "{tag}: {s}");
+        let e = metric(&s, "velocity_l2_error");
+        assert!(e < 0.05, "{tag}: L2 error {e}");
+        errors.push(e);
+    }
+    assert!((errors[1] - errors[0]).abs() < 0.005, "profile errors {errors:?} at dt and dt / 10");
+}
+
+#[test]
 fn the_momentum_budget_of_a_periodic_tunnel_closes_to_rounding() {
     // A small periodic tunnel (4 m x 2 m, D = 0.6 m, l0 = 0.1, Re 20, 1,040 particles) past its warm-up.
     // Every term of the fluid's streamwise momentum budget is measured on the pairs the step applies

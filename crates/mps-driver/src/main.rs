@@ -564,6 +564,12 @@ fn main() -> Result<()> {
                 scene.viscosity * scene.time.dt / (l0 * l0),
                 scene.time.max_diffusion_number
             );
+            if let (gamma, Some(reference)) = scene.pressure.source.relaxation() {
+                println!(
+                    "pressure relaxation {:.4} a step ({gamma} at the reference step {reference} s)",
+                    scene.pressure.source.relaxation_at(scene.time.dt)
+                );
+            }
             if let Setup::Cylinder(cyl) = &scene.setup {
                 println!("Re = U D / nu = {:.1}", cyl.velocity * cyl.diameter / scene.viscosity);
                 println!(

@@ -106,19 +106,46 @@ pub(crate) fn validate(scene: &Scene, velocity_scale: f64) -> Result<(), SceneEr
     {
         return Err(SceneError::invalid("free_surface.threshold", fs.threshold, "must lie in (0, 1)"));
     }
+    validate_relaxation(scene.pressure.source, dt)
+}
+
+/// The source's relaxation: a fraction, and at the run's step `dt` still one when it is given for a
+/// reference step.
+fn validate_relaxation(source: mps_pressure::SourceTerm, dt: f64) -> Result<(), SceneError> {
     // The relaxation coefficients are fractions; outside [0, 1] the source changes sign or overshoots.
-    let gamma = match scene.pressure.source {
-        mps_pressure::SourceTerm::Density { relaxation } => Some((relaxation, relaxation > 0.0)),
-        mps_pressure::SourceTerm::Mixed { relaxation } => Some((relaxation, relaxation >= 0.0)),
+    let (gamma, reference_dt) = source.relaxation();
+    let lower_ok = match source {
+        mps_pressure::SourceTerm::Density { .. } => gamma > 0.0,
+        mps_pressure::SourceTerm::Mixed { .. } => gamma >= 0.0,
     };
-    if let Some((g, lower_ok)) = gamma
-        && !(lower_ok && g <= 1.0)
-    {
+    if !(lower_ok && gamma <= 1.0) {
         return Err(SceneError::invalid(
             "pressure.source.relaxation",
-            g,
+            gamma,
             "must lie in (0, 1] for Density and [0, 1] for Mixed (typical: 0.01-0.2)",
         ));
+    }
+    if let Some(reference) = reference_dt {
+        if !(reference.is_finite() && reference > 0.0) {
+            return Err(SceneError::invalid(
+                "pressure.source.reference_dt",
+                reference,
+                "must be a positive time step (s), or left out for a relaxation per step of the run",
+            ));
+        }
+        // Unclamped: `relaxation_at` caps at 1 for adaptive steps, which this check cannot see.
+        let at_dt = gamma * (dt / reference);
+        if at_dt > 1.0 {
+            return Err(SceneError::invalid(
+                "pressure.source.reference_dt",
+                reference,
+                format!(
+                    "gives the relaxation {at_dt:.3} at time.dt = {dt:e} s, above 1: use reference_dt >= {:.3e} s \
+                     (relaxation x time.dt)",
+                    gamma * dt
+                ),
+            ));
+        }
     }
     Ok(())
 }

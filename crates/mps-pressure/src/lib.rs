@@ -53,7 +53,7 @@
 //!     dirichlet: &dirichlet,
 //!     density: 1000.0,
 //!     dt: 1e-3,
-//!     source: SourceTerm::Density { relaxation: 0.2 },
+//!     source: SourceTerm::density(0.2),
 //!     compressibility: 0.0,
 //! };
 //! let mut system = PressureSystem::new(SolverSettings::default());

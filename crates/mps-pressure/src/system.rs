@@ -10,6 +10,14 @@ use serde::{Deserialize, Serialize};
 use sprs::CsMat;
 
 /// Source term of the pressure Poisson equation.
+///
+/// Both relaxation coefficients are fractions of the density deviation corrected per step. With
+/// `reference_dt: Some(dt_ref)` the fraction is the one for a step of `dt_ref` and scales as `dt /
+/// dt_ref` at the run's step (a relaxation time `dt_ref / gamma`, the same correction per second at any
+/// step). Why: a disordered arrangement holds a number-density deviation `eps` of order 1e-3 that no
+/// displacement removes, and a per-step fraction pushes the particles by `gamma eps l0` every step, a
+/// velocity `gamma eps l0 / dt` that grows as the step shrinks (docs/validation.md, "A smaller time
+/// step"): with the per-step fraction a channel flow at a tenth of its step is noise.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum SourceTerm {
     /// Eq. 8 with a relaxation coefficient `gamma` on the right-hand side (usual values 0.01-0.2, default
@@ -19,6 +27,9 @@ pub enum SourceTerm {
     Density {
         /// `gamma`, in (0, 1].
         relaxation: f64,
+        /// The step (s) `relaxation` is given for; `None` (the default): the run's own step.
+        #[serde(default)]
+        reference_dt: Option<f64>,
     },
     /// Tanaka & Masunaga (2010): the divergence of `u*` weighted by `1 - gamma` plus the relaxed density
     /// term weighted by `gamma` (0.01-0.05 in the literature). The divergence part controls noise; the
@@ -26,12 +37,45 @@ pub enum SourceTerm {
     Mixed {
         /// `gamma`, in [0, 1].
         relaxation: f64,
+        /// The step (s) `relaxation` is given for; `None` (the default): the run's own step.
+        #[serde(default)]
+        reference_dt: Option<f64>,
     },
+}
+
+impl SourceTerm {
+    /// The seed paper's source, Eq. 8 relaxed by `relaxation` per step.
+    pub fn density(relaxation: f64) -> Self {
+        SourceTerm::Density { relaxation, reference_dt: None }
+    }
+
+    /// The mixed source with `relaxation` per step.
+    pub fn mixed(relaxation: f64) -> Self {
+        SourceTerm::Mixed { relaxation, reference_dt: None }
+    }
+
+    /// The relaxation coefficient as given, and its reference step.
+    pub fn relaxation(self) -> (f64, Option<f64>) {
+        match self {
+            SourceTerm::Density { relaxation, reference_dt }
+            | SourceTerm::Mixed { relaxation, reference_dt } => (relaxation, reference_dt),
+        }
+    }
+
+    /// The fraction of the density deviation corrected in a step of `dt`: `relaxation`, times `dt /
+    /// reference_dt` when a reference step is given, at most 1 (a whole correction; an adaptive step
+    /// longer than the scene's could otherwise ask for more, which the scene check cannot see).
+    pub fn relaxation_at(self, dt: f64) -> f64 {
+        match self.relaxation() {
+            (gamma, Some(reference)) => (gamma * (dt / reference)).min(1.0),
+            (gamma, None) => gamma,
+        }
+    }
 }
 
 impl Default for SourceTerm {
     fn default() -> Self {
-        SourceTerm::Density { relaxation: 0.2 }
+        SourceTerm::Density { relaxation: 0.2, reference_dt: None }
     }
 }
 
@@ -165,13 +209,14 @@ impl PressureSystem {
         self.rhs.resize(rows, 0.0);
         let density_part =
             |i: usize, gamma: f64| gamma * rho / (dt * dt) * (inputs.number_density[i] - n0) / n0;
+        let relaxation = inputs.source.relaxation_at(dt);
         match inputs.source {
-            SourceTerm::Density { relaxation } => {
+            SourceTerm::Density { .. } => {
                 self.rhs.par_iter_mut().enumerate().for_each(|(r, b)| {
                     *b = density_part(particle_of_row[r] as usize, relaxation);
                 });
             }
-            SourceTerm::Mixed { relaxation } => {
+            SourceTerm::Mixed { .. } => {
                 let div = inputs.divergence.expect("the mixed source needs the velocity divergence");
                 self.rhs.par_iter_mut().enumerate().for_each(|(r, b)| {
                     let i = particle_of_row[r] as usize;

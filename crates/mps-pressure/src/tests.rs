@@ -101,7 +101,7 @@ fn solve_in(
         dirichlet,
         density: 1000.0,
         dt: 1e-3,
-        source: SourceTerm::Density { relaxation: 0.2 },
+        source: SourceTerm::density(0.2),
         compressibility,
     };
     system.assemble(&ops, &inputs).unwrap();
@@ -336,4 +336,53 @@ fn a_kept_hierarchy_solves_the_next_system_to_tolerance() {
             assert!(again == reference, "{refresh:?} {nx} x {ny}: not rebuilt after invalidation");
         }
     }
+}
+
+/// The right-hand side of `c` assembled with `source` at step `dt`.
+fn rhs_with(c: &Case, source: SourceTerm, dt: f64) -> Vec<f64> {
+    let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
+    let dirichlet = vec![false; c.positions.len()];
+    let inputs = PressureInputs {
+        number_density: &c.number_density,
+        divergence: None,
+        dirichlet: &dirichlet,
+        density: 1000.0,
+        dt,
+        source,
+        compressibility: 0.0,
+    };
+    let mut system = PressureSystem::new(SolverSettings::default());
+    system.assemble(&ops, &inputs).unwrap();
+    system.rhs().to_vec()
+}
+
+#[test]
+fn a_reference_step_scales_the_relaxation_with_the_step() {
+    // A relaxation given for a reference step corrects the same fraction per second at any step: at half
+    // the reference step the fraction halves, so the right-hand side is half the per-step source at that
+    // step (the mean projection of the periodic system is linear). At the reference step itself it is the
+    // per-step source to the bit.
+    let c = moved_case(8, 8, [true, true], 0.05);
+    let per_step = rhs_with(&c, SourceTerm::density(0.2), 1e-3);
+    assert!(per_step.iter().any(|b| b.abs() > 0.0), "the moved lattice must have a density deviation");
+    let timed = |reference| SourceTerm::Density { relaxation: 0.2, reference_dt: Some(reference) };
+    assert_eq!(rhs_with(&c, timed(1e-3), 1e-3), per_step);
+    let half = rhs_with(&c, timed(2e-3), 1e-3);
+    for (h, p) in half.iter().zip(&per_step) {
+        assert!((h - 0.5 * p).abs() <= 1e-12 * p.abs(), "{h} against half of {p}");
+    }
+    assert_eq!(timed(2e-3).relaxation_at(1e-3), 0.1);
+    // An adaptive step longer than the reference cannot ask for more than the whole deviation.
+    assert_eq!(timed(1e-3).relaxation_at(1e-2), 1.0);
+}
+
+#[test]
+fn a_source_without_a_reference_step_reads_as_a_relaxation_per_step() {
+    let source: SourceTerm = ron::from_str("Mixed(relaxation: 0.05)").unwrap();
+    assert_eq!(source, SourceTerm::mixed(0.05));
+    assert_eq!(source.relaxation_at(0.123), 0.05);
+    let written: SourceTerm = ron::from_str(&ron::to_string(&source).unwrap()).unwrap();
+    assert_eq!(written, source);
+    let timed: SourceTerm = ron::from_str("Mixed(relaxation: 0.05, reference_dt: Some(0.004))").unwrap();
+    assert_eq!(timed.relaxation(), (0.05, Some(0.004)));
 }

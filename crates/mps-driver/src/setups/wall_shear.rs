@@ -18,6 +18,13 @@ pub struct WallShearSample {
     pub bottom: f64,
     /// Measured on the top plate (Pa).
     pub top: f64,
+    /// The viscous pair terms' part of `bottom` (Pa); the rest is the pressure pairs' (absent in
+    /// checkpoints from before it was recorded).
+    #[serde(default)]
+    pub bottom_viscous: f64,
+    /// The viscous pair terms' part of `top` (Pa).
+    #[serde(default)]
+    pub top_viscous: f64,
     /// Analytic, bottom plate (Pa), for the nominal channel (no-slip planes on the wall surfaces).
     pub bottom_exact: f64,
     /// Analytic, top plate (Pa).
@@ -34,11 +41,13 @@ impl WallShearSample {
     pub(crate) fn measure(sim: &Simulation, length: f64, exact: impl Fn(f64) -> (f64, f64)) -> Self {
         let r = sim.reaction_forces();
         let force = |k: usize| r.get(k).map_or(0.0, |f| f.total().x);
+        let viscous = |k: usize| r.get(k).map_or(0.0, |f| f.viscous.x) / length;
         let time = sim.time - sim.parameters().dt;
         let (bottom_exact, top_exact) = exact(time);
         let (bottom, top) = (force(0) / length, force(1) / length);
         let scale = bottom_exact.abs().max(top_exact.abs()).max(1e-300);
         let error = (bottom - bottom_exact).abs().max((top - top_exact).abs()) / scale;
-        Self { time, bottom, top, bottom_exact, top_exact, error }
+        let (bottom_viscous, top_viscous) = (viscous(0), viscous(1));
+        Self { time, bottom, top, bottom_viscous, top_viscous, bottom_exact, top_exact, error }
     }
 }
