@@ -168,6 +168,45 @@ fn couette_start_up_profile_and_wall_shear_follow_the_series() {
 }
 
 #[test]
+fn the_mirrored_wall_shear_of_a_thin_layer_converges_at_second_order_in_its_thickness() {
+    // The Poiseuille start-up at a fiftieth of cases/poiseuille.ron's viscosity (nu = 0.002, 20 across):
+    // while the core accelerates, each wall carries a layer sqrt(nu t) thick, one, two and four spacings at
+    // t = 1.25, 5 and 20 s: the regime of the cylinder's front boundary layer at Re 100 (sqrt(nu D / 4U) =
+    // 0.05 D, one spacing at D/dp 20). Against the series (Morris et al. 1997; mps_analysis). The mirror is
+    // exact for a linear profile, so its error is the profile's curvature over the kernel: second order in
+    // l0 / sqrt(nu t). Measured (docs/validation.md, "The wall shear of a thin layer"): -10.9 %, -2.3 %,
+    // and a viscous part of +0.3 % at four spacings (the total there, +3.1 %, adds the pressure pairs of
+    // rows sliding over the wall lattice). Bounds: 1.5 times those magnitudes at one and two spacings, the
+    // l0 / (2h) of the profile bounds above at four, and at least the factor 3 of a second-order error per
+    // doubling of the thickness (4 for an exact power law) between one and two spacings.
+    let s = run_case(
+        "poiseuille",
+        &[
+            "viscosity=0.002",
+            "time.dt=0.01",
+            "time.end=20.0",
+            r#"setup.wall_model={"NoSlipMirror":{"beta_max":6.0}}"#,
+            "setup.sample_times=[1.25,5.0]",
+        ],
+        "poiseuille-thin-layer",
+    );
+    assert_eq!(s["status"], "ok", "{s}");
+    let samples = s["metrics"]["wall_shear_at"].as_array().unwrap();
+    assert_eq!(samples.len(), 3, "two sample times and the end");
+    let error = |k: usize, part: &str| {
+        let w = &samples[k];
+        let measured =
+            0.5 * (w[format!("bottom{part}")].as_f64().unwrap() + w[format!("top{part}")].as_f64().unwrap());
+        measured / w["bottom_exact"].as_f64().unwrap() - 1.0
+    };
+    let (one, two, four) = (error(0, ""), error(1, ""), error(2, "_viscous"));
+    assert!(one.abs() < 0.165, "one spacing: {one}");
+    assert!(two.abs() < 0.035, "two spacings: {two}");
+    assert!(four.abs() < 0.025, "four spacings, viscous part: {four}");
+    assert!(one.abs() > 3.0 * two.abs(), "not second order: {one} at one spacing, {two} at two");
+}
+
+#[test]
 fn a_tenth_of_the_time_step_keeps_the_channel_profile_with_a_relaxation_time() {
     // The cylinder's pressure scheme (mixed source, dummy pressure, corrective matrix) on the Poiseuille
     // start-up (cases/poiseuille.ron, NoSlip plates, 20 across), to 4 s at its step 0.005 s and at a tenth
