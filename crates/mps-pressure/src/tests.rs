@@ -87,6 +87,25 @@ fn solve_case(
     (system, pressure)
 }
 
+/// The assembly inputs of `c` (water, no divergence: the density source only) with `source` at step `dt`.
+fn inputs<'a>(
+    c: &'a Case,
+    dirichlet: &'a [bool],
+    source: SourceTerm,
+    dt: f64,
+    compressibility: f64,
+) -> PressureInputs<'a> {
+    PressureInputs {
+        number_density: &c.number_density,
+        divergence: None,
+        dirichlet,
+        density: 1000.0,
+        dt,
+        source,
+        compressibility,
+    }
+}
+
 /// Assembles `c` into `system` (keeping its solver state) and solves it to its tolerance.
 fn solve_in(
     system: &mut PressureSystem,
@@ -95,15 +114,7 @@ fn solve_in(
     compressibility: f64,
 ) -> (Vec<f64>, SolveReport) {
     let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
-    let inputs = PressureInputs {
-        number_density: &c.number_density,
-        divergence: None,
-        dirichlet,
-        density: 1000.0,
-        dt: 1e-3,
-        source: SourceTerm::density(0.2),
-        compressibility,
-    };
+    let inputs = inputs(c, dirichlet, SourceTerm::density(0.2), 1e-3, compressibility);
     system.assemble(&ops, &inputs).unwrap();
     let mut pressure = vec![0.0; c.positions.len()];
     let report = system.solve(&mut pressure, dirichlet, &c.kinds).unwrap();
@@ -215,15 +226,7 @@ fn non_finite_source_is_reported() {
     let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
     let mut system = PressureSystem::new(SolverSettings::default());
     let dirichlet = vec![false; 64];
-    let inputs = PressureInputs {
-        number_density: &c.number_density,
-        divergence: None,
-        dirichlet: &dirichlet,
-        density: 1000.0,
-        dt: 1e-3,
-        source: SourceTerm::default(),
-        compressibility: 0.0,
-    };
+    let inputs = inputs(&c, &dirichlet, SourceTerm::default(), 1e-3, 0.0);
     let err = system.assemble(&ops, &inputs).unwrap_err();
     assert!(matches!(err, PressureError::NonFiniteSource { particle: 5, .. }), "{err}");
     assert!(err.to_string().contains("particle 5"));
@@ -342,15 +345,7 @@ fn a_kept_hierarchy_solves_the_next_system_to_tolerance() {
 fn rhs_with(c: &Case, source: SourceTerm, dt: f64) -> Vec<f64> {
     let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);
     let dirichlet = vec![false; c.positions.len()];
-    let inputs = PressureInputs {
-        number_density: &c.number_density,
-        divergence: None,
-        dirichlet: &dirichlet,
-        density: 1000.0,
-        dt,
-        source,
-        compressibility: 0.0,
-    };
+    let inputs = inputs(c, &dirichlet, source, dt, 0.0);
     let mut system = PressureSystem::new(SolverSettings::default());
     system.assemble(&ops, &inputs).unwrap();
     system.rhs().to_vec()

@@ -40,11 +40,12 @@ impl WallShearSample {
     /// evaluated.
     pub(crate) fn measure(sim: &Simulation, length: f64, exact: impl Fn(f64) -> (f64, f64)) -> Self {
         let r = sim.reaction_forces();
-        let force = |k: usize| r.get(k).map_or(0.0, |f| f.total().x);
+        // Per unit length, in +x: the whole reaction and its viscous pairs' part.
+        let force = |k: usize| r.get(k).map_or(0.0, |f| f.total().x) / length;
         let viscous = |k: usize| r.get(k).map_or(0.0, |f| f.viscous.x) / length;
         let time = sim.time - sim.parameters().dt;
         let (bottom_exact, top_exact) = exact(time);
-        let (bottom, top) = (force(0) / length, force(1) / length);
+        let (bottom, top) = (force(0), force(1));
         let scale = bottom_exact.abs().max(top_exact.abs()).max(1e-300);
         let error = (bottom - bottom_exact).abs().max((top - top_exact).abs()) / scale;
         let (bottom_viscous, top_viscous) = (viscous(0), viscous(1));
