@@ -20,6 +20,7 @@ use glam::DVec2;
 use mps_core::{KernelRadii, ParticleKind, ReferenceConstants};
 use mps_geometry::{ChannelSpec, channel};
 use mps_operators::{CollisionModel, WallModel};
+use mps_pressure::SolverSettings;
 use mps_solver::{Numerics, PressureModel, Simulation, StepParameters};
 use rayon::prelude::*;
 use std::f64::consts::TAU;
@@ -42,6 +43,18 @@ pub(crate) struct BenchArgs {
     /// cost, never the results.
     #[arg(long)]
     skin: Option<f64>,
+    /// Pressure-solver settings to compare, as RON in the form of a scene's `pressure.solver` (for example
+    /// `(tolerance: 1e-6)` or `(multigrid: (split_sums: true))`); repeat the flag for several. Each case
+    /// then measures the case's own settings and every variant in turn, interleaved repeat by repeat on the
+    /// same flow, so their ratios come from the same run. The variants change the trajectory at solver
+    /// tolerance, so the states they are measured on part slowly.
+    #[arg(long = "solver", value_parser = parse_solver)]
+    solvers: Vec<SolverSettings>,
+}
+
+fn parse_solver(text: &str) -> Result<SolverSettings, String> {
+    ron::from_str(text)
+        .map_err(|e| format!("not a `pressure.solver` RON value ({e}); example: (tolerance: 1e-6)"))
 }
 
 /// A measured case.
@@ -104,6 +117,9 @@ struct Sample {
     spmv: f64,
     iterations: f64,
     builds: f64,
+    /// The solve's parts, seconds a step: setup, products, preconditioner on the finest level and below
+    /// it, vector work.
+    solve_parts: [f64; 5],
 }
 
 /// `cargo xtask bench`.
@@ -131,9 +147,26 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     for case in cases {
         let mut sim = simulation(case, args.wake_steps, args.skin)?;
         let (steps, _) = case.steps();
-        let samples: Vec<Sample> =
-            (0..args.repeats.max(1)).map(|_| measure(&mut sim, steps)).collect::<Result<_>>()?;
-        report(case, &sim, steps, &samples);
+        let own = sim.parameters().pressure.solver;
+        let variants: Vec<SolverSettings> =
+            std::iter::once(own).chain(args.solvers.iter().copied()).collect();
+        let mut samples: Vec<Vec<Sample>> = variants.iter().map(|_| Vec::new()).collect();
+        for _ in 0..args.repeats.max(1) {
+            for (settings, samples) in variants.iter().zip(&mut samples) {
+                sim.set_solver_settings(*settings);
+                samples.push(measure(&mut sim, steps)?);
+            }
+        }
+        for (k, (settings, samples)) in variants.iter().zip(&samples).enumerate() {
+            if variants.len() > 1 {
+                let label = if k == 0 { "the case's own".to_string() } else { format!("variant {k}") };
+                println!("### Solver: {label}, `{}`\n", ron::to_string(settings).unwrap_or_default());
+            }
+            report(case, &sim, steps, samples);
+        }
+        if variants.len() > 1 {
+            frozen_solves(&mut sim, &variants, 4 * args.repeats.max(1))?;
+        }
     }
     println!("- load average after: {}", load_average());
     Ok(())
@@ -198,6 +231,9 @@ fn measure(sim: &mut Simulation, steps: usize) -> Result<Sample> {
     let per_step = |s: f64| s / steps as f64;
     let time = [t.neighbours, t.explicit, t.assembly, t.solve, t.correction, t.checks].map(per_step);
     let iterations = iterations as f64 / steps as f64;
+    let p = sim.pressure_system().solve_times();
+    let solve_parts =
+        [p.setup, p.products, p.preconditioner_finest, p.preconditioner_coarse, p.vectors].map(per_step);
     let builds = (sim.neighbours().builds() - builds_before) as f64 / steps as f64;
 
     let n = sim.particles.len();
@@ -212,7 +248,57 @@ fn measure(sim: &mut Simulation, steps: usize) -> Result<Sample> {
     let buffer = vec![1u64; bytes.iter().max().copied().unwrap_or(0) / 8 + 1];
     let mut floor = bytes.map(|b| streaming_read(&buffer[..b / 8 + 1]));
     floor[3] = iterations * spmv;
-    Ok(Sample { time, floor, bytes, spmv, iterations, builds })
+    Ok(Sample { time, floor, bytes, spmv, iterations, builds, solve_parts })
+}
+
+/// Solves the last step's system again with every variant in turn, `reps` times each, interleaved, from
+/// the same zero start: the same matrix and right-hand side for all, so the medians compare the settings
+/// alone (the flow measurements above also move the state the variants see).
+fn frozen_solves(sim: &mut Simulation, variants: &[SolverSettings], reps: usize) -> Result<()> {
+    let kinds = sim.particles.kind.clone();
+    let dirichlet = sim.dirichlet().to_vec();
+    let spmv = one_core_spmv(sim);
+    let mut pressure = vec![0.0; kinds.len()];
+    let mut times: Vec<Vec<(f64, mps_pressure::SolveTimes)>> = variants.iter().map(|_| Vec::new()).collect();
+    for _ in 0..reps {
+        for (settings, times) in variants.iter().zip(&mut times) {
+            let system = sim.pressure_system_mut();
+            system.set_settings(*settings);
+            system.reset_solve_times();
+            pressure.iter_mut().for_each(|p| *p = 0.0);
+            let start = Instant::now();
+            system.solve(&mut pressure, &dirichlet, &kinds).context("re-solving the last system")?;
+            times.push((start.elapsed().as_secs_f64(), system.solve_times()));
+        }
+    }
+    println!(
+        "The last step's system solved again from zero, {reps} times a variant (interleaved), medians:\n"
+    );
+    println!(
+        "| solver | iterations | solve ms | setup | products | finest | coarse | vectors | in one-core SpMVs |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for (k, (settings, samples)) in variants.iter().zip(&times).enumerate() {
+        let med = |f: &dyn Fn(&(f64, mps_pressure::SolveTimes)) -> f64| {
+            median(&mut samples.iter().map(f).collect::<Vec<_>>())
+        };
+        let label = if k == 0 { "own".to_string() } else { format!("variant {k}") };
+        let _ = settings;
+        println!(
+            "| {label} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} |",
+            med(&|s| s.1.iterations as f64),
+            1e3 * med(&|s| s.0),
+            1e3 * med(&|s| s.1.setup),
+            1e3 * med(&|s| s.1.products),
+            1e3 * med(&|s| s.1.preconditioner_finest),
+            1e3 * med(&|s| s.1.preconditioner_coarse),
+            1e3 * med(&|s| s.1.vectors),
+            med(&|s| s.0) / spmv,
+        );
+    }
+    println!();
+    sim.set_solver_settings(variants[0]);
+    Ok(())
 }
 
 /// Median seconds of one SpMV of the step's pressure matrix in a 1-thread pool.
@@ -291,6 +377,23 @@ fn report(case: BenchCase, sim: &Simulation, steps: usize, samples: &[Sample]) {
         med(&|s| s.iterations),
         med(&|s| s.time[3] / (s.iterations * s.spmv)),
         med(&|s| s.builds),
+    );
+    println!("The solve's parts, in one-core SpMVs a step (and per PCG iteration where they recur):\n");
+    println!("| setup | products | preconditioner, finest level | preconditioner, coarse levels | vectors |");
+    println!("|---:|---:|---:|---:|---:|");
+    let part = |k: usize| med(&|s| s.solve_parts[k] / s.spmv);
+    let per_iteration = |k: usize| med(&|s| s.solve_parts[k] / (s.spmv * s.iterations.max(1.0)));
+    println!(
+        "| {:.1} | {:.1} ({:.2}) | {:.1} ({:.2}) | {:.1} ({:.2}) | {:.1} ({:.2}) |\n",
+        part(0),
+        part(1),
+        per_iteration(1),
+        part(2),
+        per_iteration(2),
+        part(3),
+        per_iteration(3),
+        part(4),
+        per_iteration(4)
     );
 }
 

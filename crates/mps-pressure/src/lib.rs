@@ -73,8 +73,8 @@ mod multigrid;
 mod pcg;
 mod system;
 
-pub use multigrid::{Cycle, MultigridOptions, Refresh};
-pub use pcg::{Preconditioner, SolveReport, SolverSettings};
+pub use multigrid::{Cycle, MultigridOptions, Precision, Refresh, Residual};
+pub use pcg::{Preconditioner, SolveReport, SolveTimes, SolverSettings};
 pub use system::{PressureInputs, PressureSystem, SourceTerm};
 
 use thiserror::Error;

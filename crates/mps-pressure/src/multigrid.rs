@@ -38,6 +38,34 @@ pub enum Refresh {
     Nothing,
 }
 
+/// The values the smoother and the residuals of the cycle read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Precision {
+    /// The matrix's own f64 values (the default).
+    #[default]
+    Double,
+    /// The finest level (and any coarse level of at least `PARALLEL_ROWS` = 8,192 rows) keeps its
+    /// block-ordered copy of the matrix with f32 values (8 bytes a nonzero against 12 with the u32
+    /// column), which its smoother and residual read: the cycle is then a multigrid cycle of the rounded
+    /// matrix there, still symmetric positive definite, and the conjugate gradient keeps the f64 matrix
+    /// and its f64 tolerance. Measured in docs/performance.md (session 18).
+    Single,
+}
+
+/// How the cycle forms the residual after the pre-smoothing sweep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Residual {
+    /// `r = b - A x`, one pass over the whole matrix (the default).
+    #[default]
+    Full,
+    /// From the entries the forward Gauss-Seidel sweep did not use: the sweep leaves every row's
+    /// equation satisfied for the values it read, so `r_i` is the change of the values it did not read
+    /// (the rows after `i` in its block and every row outside it) times their entries. The sweep and
+    /// the residual then read each nonzero once between them, against one and a half passes; the
+    /// dropped part, `s_i - a_ii x_i`, is a rounding residual, so results change at rounding level.
+    FromSweep,
+}
+
 /// Options of the multigrid preconditioner. The defaults are the hierarchy rebuilt every step and the
 /// W-cycle, with every row sum in column order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,11 +88,30 @@ pub struct MultigridOptions {
     /// parallel. The summation order is fixed (independent of the thread count), but it is not column
     /// order, so results change at rounding level. Default false.
     pub split_sums: bool,
+    /// Values of the cycle's matrices. Default [`Precision::Double`].
+    pub precision: Precision,
+    /// The residual after the pre-smoothing sweep. Default [`Residual::Full`].
+    pub residual: Residual,
 }
 
 impl Default for MultigridOptions {
     fn default() -> Self {
-        Self { rebuild_every: 1, refresh: Refresh::default(), cycle: Cycle::default(), split_sums: false }
+        Self {
+            rebuild_every: 1,
+            refresh: Refresh::default(),
+            cycle: Cycle::default(),
+            split_sums: false,
+            precision: Precision::default(),
+            residual: Residual::default(),
+        }
+    }
+}
+
+impl MultigridOptions {
+    /// Whether the finest level reads a block-ordered copy ([`BlockSplit`]) even when it is too small to be
+    /// smoothed in parallel (one serial block): the two non-default forms need that copy.
+    fn every_level_split(&self) -> bool {
+        self.precision == Precision::Single || self.residual == Residual::FromSweep
     }
 }
 
@@ -89,6 +136,19 @@ const PARALLEL_ROWS: usize = 8192;
 /// Rows per block of the parallel smoother and residual: fixed, so the result does not depend on the
 /// number of threads. With the particles in cell order a block is a compact patch of the domain.
 const BLOCK: usize = 1024;
+
+/// Evaluates `$body` with `$data` bound to the values a [`BlockSplit`] keeps (f64 or f32).
+macro_rules! with_values {
+    ($split:expr, $data:ident => $body:expr) => {
+        if $split.data32.is_empty() {
+            let $data = &$split.data[..];
+            $body
+        } else {
+            let $data = &$split.data32[..];
+            $body
+        }
+    };
+}
 
 /// A CSR matrix owned by a coarse level.
 #[derive(Default, Clone)]
@@ -155,29 +215,46 @@ struct BlockSplit {
     /// those before it are the block's lower triangle).
     diagonal: Vec<usize>,
     columns: Vec<u32>,
+    /// The values ([`Precision::Double`]; empty with [`Precision::Single`]).
     data: Vec<f64>,
+    /// The values rounded to f32 ([`Precision::Single`]; empty otherwise).
+    data32: Vec<f32>,
     inverse_diagonal: Vec<f64>,
+    /// Rows per block: [`BLOCK`] on levels smoothed in parallel, all rows (one serial block) otherwise.
+    block: usize,
 }
 
 impl BlockSplit {
-    fn build(&mut self, a: View<'_>) {
+    fn is_built(&self) -> bool {
+        self.block > 0
+    }
+
+    fn clear(&mut self) {
+        self.block = 0;
+    }
+
+    /// Splits `a` into blocks of `block` rows, keeping f32 values when `single`.
+    fn build(&mut self, a: View<'_>, block: usize, single: bool) {
         let n = a.rows();
         let nnz = a.indptr[n];
+        self.block = block.max(1);
+        let block = self.block;
         self.indptr.clear();
         self.indptr.extend_from_slice(a.indptr);
         self.split.resize(n, 0);
         self.diagonal.resize(n, 0);
         self.columns.resize(nnz, 0);
-        self.data.resize(nnz, 0.0);
+        let mut wide = std::mem::take(&mut self.data);
+        wide.resize(nnz, 0.0);
         self.inverse_diagonal.resize(n, 0.0);
         // Cut the entry arrays at the block boundaries so that each block fills its own rows in parallel.
-        let mut parts = Vec::with_capacity(n.div_ceil(BLOCK));
-        let (mut columns, mut data) = (&mut self.columns[..], &mut self.data[..]);
+        let mut parts = Vec::with_capacity(n.div_ceil(block));
+        let (mut columns, mut data) = (&mut self.columns[..], &mut wide[..]);
         let mut split = &mut self.split[..];
         let mut diagonal = &mut self.diagonal[..];
         let mut inverse_diagonal = &mut self.inverse_diagonal[..];
-        for block in 0..n.div_ceil(BLOCK) {
-            let (start, end) = (block * BLOCK, ((block + 1) * BLOCK).min(n));
+        for b in 0..n.div_ceil(block) {
+            let (start, end) = (b * block, ((b + 1) * block).min(n));
             let len = a.indptr[end] - a.indptr[start];
             let (c, c_rest) = std::mem::take(&mut columns).split_at_mut(len);
             let (d, d_rest) = std::mem::take(&mut data).split_at_mut(len);
@@ -208,9 +285,18 @@ impl BlockSplit {
                         }
                     }
                 }
-                inverse_diagonal[i - start] = 1.0 / a.data[a.diagonal[i]];
+                let d = a.data[a.diagonal[i]];
+                inverse_diagonal[i - start] = 1.0 / if single { d as f32 as f64 } else { d };
             }
         });
+        if single {
+            self.data32.clear();
+            self.data32.par_extend(wide.par_iter().with_min_len(4096).map(|&v| v as f32));
+            wide.clear();
+        } else {
+            self.data32.clear();
+        }
+        self.data = wide;
     }
 }
 
@@ -226,6 +312,8 @@ pub(crate) struct Multigrid {
     scratch: Scratch,
     /// Cycle shape and row sums of [`Multigrid::apply`], set by [`Multigrid::configure`].
     options: MultigridOptions,
+    /// Seconds spent below the finest level since [`Multigrid::take_coarse_seconds`].
+    coarse_seconds: f64,
 }
 
 /// Buffers of the setup, reused from step to step.
@@ -303,20 +391,32 @@ impl Multigrid {
             level.x.resize(n, 0.0);
             level.b.resize(n, 0.0);
             level.r.resize(n, 0.0);
-            if n >= PARALLEL_ROWS && k < last {
+            // The non-default forms act on the finest level, which carries most of the cycle's traffic
+            // (the coarse levels below PARALLEL_ROWS keep the serial sweep over their own matrix).
+            let parallel = n >= PARALLEL_ROWS;
+            if k < last && (parallel || (k == 0 && self.options.every_level_split())) {
                 let view = if k == 0 {
                     View { indptr, indices, data: a.data(), diagonal: &self.level0_diagonal }
                 } else {
                     View::of(&level.matrix)
                 };
-                level.blocks.build(view);
+                let single = self.options.precision == Precision::Single;
+                level.blocks.build(view, if parallel { BLOCK } else { n }, single);
+            } else {
+                level.blocks.clear();
             }
         }
     }
 
-    /// Sets the cycle shape and the row sums of later cycles (no effect on the hierarchy itself).
+    /// Sets the options of the next setup or refresh and of later cycles (the precision and the residual
+    /// form decide which levels the next setup splits into blocks).
     pub(crate) fn configure(&mut self, options: MultigridOptions) {
         self.options = options;
+    }
+
+    /// The seconds the cycles spent below the finest level since the last call.
+    pub(crate) fn take_coarse_seconds(&mut self) -> f64 {
+        std::mem::take(&mut self.coarse_seconds)
     }
 
     /// Whether a hierarchy for a matrix of `rows` rows (singular or not) is in place for
@@ -430,7 +530,17 @@ impl Multigrid {
                 Sweep::Forward
             };
             gauss_seidel(view, &level.blocks, &level.b, &mut level.x, &mut level.snapshot, sweep, split);
-            residual(view, &level.b, &level.x, &mut level.r, split);
+            let (blocks, r) = (&level.blocks, &mut level.r);
+            match (self.options.residual, self.options.precision) {
+                _ if !blocks.is_built() => residual(view, &level.b, &level.x, r, split),
+                (Residual::FromSweep, _) => with_values!(blocks, data => {
+                    residual_from_sweep(blocks, data, &level.x, &level.snapshot, zero_start, r, split)
+                }),
+                (Residual::Full, Precision::Single) => {
+                    with_values!(blocks, data => block_residual(blocks, data, &level.b, &level.x, r, split))
+                }
+                (Residual::Full, Precision::Double) => residual(view, &level.b, &level.x, r, split),
+            }
             let coarse = &mut tail[0];
             coarse.b.iter_mut().for_each(|v| *v = 0.0);
             for (i, &agg) in level.aggregate.iter().enumerate() {
@@ -439,9 +549,13 @@ impl Multigrid {
         }
         // W-cycle: every coarse level below the finest is visited twice (the second visit continues from
         // the first one's result), unless it is the directly solved coarsest.
+        let clock = (depth == 0).then(std::time::Instant::now);
         self.cycle(depth + 1, level0, true);
         if depth + 1 < last && self.options.cycle == Cycle::W {
             self.cycle(depth + 1, level0, false);
+        }
+        if let Some(clock) = clock {
+            self.coarse_seconds += clock.elapsed().as_secs_f64();
         }
         let (head, tail) = self.levels.split_at_mut(depth + 1);
         let level = &mut head[depth];
@@ -645,7 +759,7 @@ fn gauss_seidel(
     split: bool,
 ) {
     let n = a.rows();
-    if n >= PARALLEL_ROWS {
+    if blocks.is_built() {
         block_gauss_seidel(blocks, b, x, snapshot, sweep, split);
         return;
     }
@@ -674,13 +788,19 @@ fn gauss_seidel(
     }
 }
 
-/// Hybrid (block) Gauss-Seidel: the rows are cut into fixed blocks of [`BLOCK`] consecutive rows, swept in
-/// parallel; inside a block the sweep is Gauss-Seidel, across blocks it reads the values from before the
-/// sweep (`snapshot`), i.e. Jacobi. Because the blocks do not depend on the thread count and every block
-/// reads only its own fresh values and the snapshot, the result is the same on any number of threads. The
-/// backward sweep is the transpose of the forward one, so the cycle stays a symmetric preconditioner;
-/// for the weakly diagonally dominant pressure matrix the block smoother converges (its splitting
-/// `D - |off-block part|` is non-negative).
+/// A stored matrix value of the cycle: f64, or f32 widened on load ([`Precision::Single`]).
+trait Value: Copy + Send + Sync + Into<f64> {}
+impl Value for f64 {}
+impl Value for f32 {}
+
+/// Hybrid (block) Gauss-Seidel: the rows are cut into fixed blocks of [`BlockSplit::block`] consecutive
+/// rows ([`BLOCK`] on the levels smoothed in parallel), swept in parallel; inside a block the sweep is
+/// Gauss-Seidel, across blocks it reads the values from before the sweep (`snapshot`), i.e. Jacobi.
+/// Because the blocks do not depend on the thread count and every block reads only its own fresh values
+/// and the snapshot, the result is the same on any number of threads. The backward sweep is the
+/// transpose of the forward one, so the cycle stays a symmetric preconditioner; for the weakly diagonally
+/// dominant pressure matrix the block smoother converges (its splitting `D - |off-block part|` is
+/// non-negative).
 fn block_gauss_seidel(
     a: &BlockSplit,
     b: &[f64],
@@ -689,15 +809,26 @@ fn block_gauss_seidel(
     sweep: Sweep,
     split: bool,
 ) {
-    let from_zero = sweep == Sweep::ForwardFromZero;
-    let split_sums = split;
-    if !from_zero {
+    if sweep != Sweep::ForwardFromZero {
         snapshot.clear();
         snapshot.extend_from_slice(x);
     }
-    let snapshot = &snapshot[..];
-    x.par_chunks_mut(BLOCK).enumerate().for_each(|(block, xs)| {
-        let start = block * BLOCK;
+    with_values!(a, data => block_sweep(a, data, b, x, snapshot, sweep, split));
+}
+
+/// [`block_gauss_seidel`] over the values `data` (`a.data` or `a.data32`).
+fn block_sweep<T: Value>(
+    a: &BlockSplit,
+    data: &[T],
+    b: &[f64],
+    x: &mut [f64],
+    snapshot: &[f64],
+    sweep: Sweep,
+    split_sums: bool,
+) {
+    let from_zero = sweep == Sweep::ForwardFromZero;
+    x.par_chunks_mut(a.block).enumerate().for_each(|(block, xs)| {
+        let start = block * a.block;
         let end = start + xs.len();
         let mut relax = |i: usize| {
             let mut s = b[i];
@@ -707,14 +838,14 @@ fn block_gauss_seidel(
             let (outside, inside_end) =
                 if from_zero { (split..split, a.diagonal[i]) } else { (row_start..split, row_end) };
             if split_sums {
-                s -= split_dot(&a.columns[outside.clone()], &a.data[outside], snapshot);
-                s -= split_dot(&a.columns[split..inside_end], &a.data[split..inside_end], xs);
+                s -= split_dot(&a.columns[outside.clone()], &data[outside], snapshot);
+                s -= split_dot(&a.columns[split..inside_end], &data[split..inside_end], xs);
             } else {
-                for (&c, &v) in a.columns[outside.clone()].iter().zip(&a.data[outside]) {
-                    s -= v * snapshot[c as usize];
+                for (&c, &v) in a.columns[outside.clone()].iter().zip(&data[outside]) {
+                    s -= v.into() * snapshot[c as usize];
                 }
-                for (&c, &v) in a.columns[split..inside_end].iter().zip(&a.data[split..inside_end]) {
-                    s -= v * xs[c as usize];
+                for (&c, &v) in a.columns[split..inside_end].iter().zip(&data[split..inside_end]) {
+                    s -= v.into() * xs[c as usize];
                 }
             }
             xs[i - start] += s * a.inverse_diagonal[i];
@@ -723,6 +854,77 @@ fn block_gauss_seidel(
             (start..end).rev().for_each(&mut relax);
         } else {
             (start..end).for_each(&mut relax);
+        }
+    });
+}
+
+/// `sum_k values[k] x(columns[k])`, in one running sum or in [`split_dot`]'s four.
+#[inline]
+fn row_dot<T: Value>(columns: &[u32], values: &[T], split: bool, x: impl Fn(usize) -> f64) -> f64 {
+    if !split {
+        return columns.iter().zip(values).fold(0.0, |s, (&c, &v)| s + v.into() * x(c as usize));
+    }
+    let mut s = [0.0f64; 4];
+    let (c4, c_rest) = columns.split_at(columns.len() & !3);
+    let (v4, v_rest) = values.split_at(c4.len());
+    for (c, v) in c4.chunks_exact(4).zip(v4.chunks_exact(4)) {
+        for k in 0..4 {
+            s[k] += v[k].into() * x(c[k] as usize);
+        }
+    }
+    for (k, (&c, &v)) in c_rest.iter().zip(v_rest).enumerate() {
+        s[k] += v.into() * x(c as usize);
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// The residual `r = b - A x` of a level read from its block split with its values `data` (the matrix the
+/// smoother used), as [`Residual::Full`] does with [`Precision::Single`].
+fn block_residual<T: Value>(a: &BlockSplit, data: &[T], b: &[f64], x: &[f64], r: &mut [f64], split: bool) {
+    r.par_chunks_mut(a.block).enumerate().for_each(|(block, rs)| {
+        let start = block * a.block;
+        for (k, out) in rs.iter_mut().enumerate() {
+            let i = start + k;
+            let (row_start, inside, row_end) = (a.indptr[i], a.split[i], a.indptr[i + 1]);
+            let mut s = b[i];
+            s -= row_dot(&a.columns[row_start..inside], &data[row_start..inside], split, |c| x[c]);
+            s -= row_dot(&a.columns[inside..row_end], &data[inside..row_end], split, |c| x[start + c]);
+            *out = s;
+        }
+    });
+}
+
+/// [`Residual::FromSweep`]: the residual after a forward sweep of [`block_gauss_seidel`], from the entries
+/// the sweep did not read with their final values. When row `i` was relaxed its equation was solved
+/// exactly for the values then in place: the snapshot outside the block (zero from a zero start) and the
+/// block's rows after `i` (their values before the sweep: the snapshot's, or zero). So
+/// `r_i = -sum_j a_ij (x_j - x_j^before)` over those entries only (the rounding residual of row `i`'s own
+/// update dropped). `data` are the split's values.
+fn residual_from_sweep<T: Value>(
+    a: &BlockSplit,
+    data: &[T],
+    x: &[f64],
+    snapshot: &[f64],
+    from_zero: bool,
+    r: &mut [f64],
+    split: bool,
+) {
+    r.par_chunks_mut(a.block).enumerate().for_each(|(block, rs)| {
+        let start = block * a.block;
+        for (k, out) in rs.iter_mut().enumerate() {
+            let i = start + k;
+            let (outside, after) = (a.indptr[i]..a.split[i], a.diagonal[i] + 1..a.indptr[i + 1]);
+            let (cols_out, vals_out) = (&a.columns[outside.clone()], &data[outside]);
+            let (cols_after, vals_after) = (&a.columns[after.clone()], &data[after]);
+            let mut s = 0.0;
+            if from_zero {
+                s -= row_dot(cols_out, vals_out, split, |c| x[c]);
+                s -= row_dot(cols_after, vals_after, split, |c| x[start + c]);
+            } else {
+                s -= row_dot(cols_out, vals_out, split, |c| x[c] - snapshot[c]);
+                s -= row_dot(cols_after, vals_after, split, |c| x[start + c] - snapshot[start + c]);
+            }
+            *out = s;
         }
     });
 }
@@ -793,7 +995,9 @@ mod tests {
             let m = grid_matrix(nx, ny);
             let view = View::of(&m);
             let mut blocks = BlockSplit::default();
-            blocks.build(view);
+            if nx * ny >= PARALLEL_ROWS {
+                blocks.build(view, BLOCK, false);
+            }
             let b: Vec<f64> = (0..nx * ny).map(|i| ((i * 7919) % 1013) as f64 / 1013.0 - 0.5).collect();
             let mut snapshot = Vec::new();
             let sweep = |kind: Sweep, snapshot: &mut Vec<f64>| {
@@ -806,6 +1010,41 @@ mod tests {
             assert!(full.iter().any(|&v| v != 0.0));
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&from_zero), bits(&full), "{nx} x {ny}");
+        }
+    }
+
+    #[test]
+    fn the_residual_from_the_sweep_is_the_full_residual_to_rounding() {
+        // After a forward sweep, from zero or from an iterate, the residual of the entries the sweep did
+        // not read equals b - A x up to the rounding of each row's update (relative 1e-13 of the largest
+        // entry); for one serial block and for blocks of BLOCK rows, with f64 and f32 values.
+        let (nx, ny) = (100, 100);
+        let m = grid_matrix(nx, ny);
+        let view = View::of(&m);
+        let n = nx * ny;
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1013) as f64 / 1013.0 - 0.5).collect();
+        let start: Vec<f64> = (0..n).map(|i| ((i * 104729) % 997) as f64 / 997.0 - 0.5).collect();
+        for (block, single) in [(n, false), (BLOCK, false), (BLOCK, true)] {
+            let mut blocks = BlockSplit::default();
+            blocks.build(view, block, single);
+            for from_zero in [true, false] {
+                let mut x = if from_zero { vec![0.0; n] } else { start.clone() };
+                let mut snapshot = Vec::new();
+                let sweep = if from_zero { Sweep::ForwardFromZero } else { Sweep::Forward };
+                gauss_seidel(view, &blocks, &b, &mut x, &mut snapshot, sweep, false);
+                let (mut full, mut cheap) = (vec![0.0; n], vec![0.0; n]);
+                with_values!(blocks, data => block_residual(&blocks, data, &b, &x, &mut full, false));
+                with_values!(blocks, data => {
+                    residual_from_sweep(&blocks, data, &x, &snapshot, from_zero, &mut cheap, false)
+                });
+                let scale = full.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                assert!(scale > 1e-3, "the sweep left no residual to compare");
+                let worst = full.iter().zip(&cheap).fold(0.0f64, |s, (f, c)| s.max((f - c).abs()));
+                assert!(
+                    worst <= 1e-13 * 4.0,
+                    "block {block}, single {single}, from zero {from_zero}: {worst}"
+                );
+            }
         }
     }
 }

@@ -5,6 +5,7 @@ use crate::linalg::{columns_u32, dot, project_out_mean, spmv_u32, spmv_u32_split
 use crate::multigrid::MultigridOptions;
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
+use std::time::Instant;
 
 /// Preconditioner of the conjugate-gradient solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -63,6 +64,28 @@ pub struct SolveReport {
     pub converged: bool,
 }
 
+/// Wall-clock seconds of the parts of the solves, accumulated until reset: what a PCG iteration's time is
+/// made of (the benchmark's floors read them, docs/performance.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveTimes {
+    /// Building (or refreshing) the preconditioner: for the multigrid the aggregation, the Galerkin
+    /// products, the block splits and the coarsest factor.
+    pub setup: f64,
+    /// The conjugate gradient's matrix-vector products.
+    pub products: f64,
+    /// Applying the preconditioner on the finest level (for the multigrid: its sweeps, residual and
+    /// transfers, without the levels below).
+    pub preconditioner_finest: f64,
+    /// Applying the multigrid below the finest level (zero for the other preconditioners).
+    pub preconditioner_coarse: f64,
+    /// Everything else: the vector updates, dot products and projections.
+    pub vectors: f64,
+    /// Solves accumulated.
+    pub solves: u64,
+    /// PCG iterations accumulated.
+    pub iterations: u64,
+}
+
 /// Work vectors of the solver, reused between solves.
 #[derive(Default)]
 pub(crate) struct Pcg {
@@ -80,9 +103,16 @@ pub(crate) struct Pcg {
     /// Solves since the multigrid hierarchy was last aggregated; `None` when it must be rebuilt (none
     /// yet, another preconditioner in between, or the particles were reordered).
     hierarchy_age: Option<usize>,
+    /// Time of the solves since [`Pcg::reset_times`].
+    pub(crate) times: SolveTimes,
 }
 
 impl Pcg {
+    /// Zeroes the accumulated [`SolveTimes`].
+    pub(crate) fn reset_times(&mut self) {
+        self.times = SolveTimes::default();
+    }
+
     /// Forces the next multigrid solve to aggregate afresh (the unknowns were renumbered).
     pub(crate) fn invalidate_preconditioner(&mut self) {
         self.hierarchy_age = None;
@@ -151,6 +181,13 @@ impl Pcg {
 
     /// `z = M^-1 r`; returns `r . z`.
     fn precondition(&mut self, a: &CsMat<f64>, kind: Preconditioner) -> f64 {
+        let clock = Instant::now();
+        let rz = self.apply_preconditioner(a, kind);
+        self.times.preconditioner_finest += clock.elapsed().as_secs_f64();
+        rz
+    }
+
+    fn apply_preconditioner(&mut self, a: &CsMat<f64>, kind: Preconditioner) -> f64 {
         let n = a.rows();
         match kind {
             Preconditioner::Multigrid => {
@@ -194,7 +231,7 @@ impl Pcg {
         }
     }
 
-    #[allow(clippy::needless_range_loop, reason = "each fused loop walks four vectors at once by index")]
+    /// Solves `a x = b` from the start in `x` to `settings.tolerance`, adding its parts to [`SolveTimes`].
     pub(crate) fn solve(
         &mut self,
         a: &CsMat<f64>,
@@ -215,11 +252,47 @@ impl Pcg {
             x.iter_mut().for_each(|v| *v = 0.0);
             return Ok(SolveReport { iterations: 0, relative_residual: 0.0, converged: true });
         }
+        // `iterate` charges the setup, the products and the whole preconditioner application; the
+        // multigrid's own clock splits off its coarse levels, and the rest of the solve is vector work.
+        let (started, before) = (Instant::now(), self.times);
+        let report = self.iterate(a, b, b_norm, x, singular, settings);
+        let total = started.elapsed().as_secs_f64();
+        let coarse = self.multigrid.take_coarse_seconds();
+        let t = &mut self.times;
+        let charged = (t.setup - before.setup)
+            + (t.products - before.products)
+            + (t.preconditioner_finest - before.preconditioner_finest);
+        t.preconditioner_finest -= coarse;
+        t.preconditioner_coarse += coarse;
+        t.vectors += (total - charged).max(0.0);
+        t.solves += 1;
+        if let Ok(r) = &report {
+            t.iterations += r.iterations as u64;
+        }
+        report
+    }
+
+    /// The conjugate-gradient iterations of [`Pcg::solve`], which times them.
+    #[allow(clippy::needless_range_loop, reason = "each fused loop walks four vectors at once by index")]
+    fn iterate(
+        &mut self,
+        a: &CsMat<f64>,
+        b: &[f64],
+        b_norm: f64,
+        x: &mut [f64],
+        singular: bool,
+        settings: &SolverSettings,
+    ) -> Result<SolveReport, PressureError> {
+        let n = b.len();
         self.singular = singular;
+        let clock = Instant::now();
         self.setup_preconditioner(a, settings);
+        self.times.setup += clock.elapsed().as_secs_f64();
         let split = settings.multigrid.split_sums;
         let product = if split { spmv_u32_split } else { spmv_u32 };
+        let clock = Instant::now();
         product(a, &self.columns, x, &mut self.q);
+        self.times.products += clock.elapsed().as_secs_f64();
         for i in 0..n {
             self.r[i] = b[i] - self.q[i];
         }
@@ -233,7 +306,9 @@ impl Pcg {
         let mut rz = self.precondition(a, settings.preconditioner);
         self.p.copy_from_slice(&self.z);
         for iteration in 1..=settings.max_iterations {
+            let clock = Instant::now();
             product(a, &self.columns, &self.p, &mut self.q);
+            self.times.products += clock.elapsed().as_secs_f64();
             let pq = dot(&self.p, &self.q);
             let alpha = rz / pq;
             if !alpha.is_finite() {

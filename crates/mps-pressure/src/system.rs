@@ -2,7 +2,7 @@
 
 use crate::PressureError;
 use crate::linalg::{project_out_mean, spmv};
-use crate::pcg::{Pcg, Preconditioner, SolveReport, SolverSettings};
+use crate::pcg::{Pcg, Preconditioner, SolveReport, SolveTimes, SolverSettings};
 use mps_core::{ParticleKind, weight};
 use mps_operators::Operators;
 use rayon::prelude::*;
@@ -361,6 +361,23 @@ impl PressureSystem {
     /// Changes the preconditioner used by later solves.
     pub fn set_preconditioner(&mut self, preconditioner: Preconditioner) {
         self.settings.preconditioner = preconditioner;
+    }
+
+    /// The accumulated time of the solves' parts since [`PressureSystem::reset_solve_times`].
+    pub fn solve_times(&self) -> SolveTimes {
+        self.pcg.times
+    }
+
+    /// Zeroes [`PressureSystem::solve_times`].
+    pub fn reset_solve_times(&mut self) {
+        self.pcg.reset_times();
+    }
+
+    /// Changes the settings of later solves (tolerance, preconditioner and its options). A hierarchy kept
+    /// across steps is rebuilt at the next solve, so that it never mixes two option sets.
+    pub fn set_settings(&mut self, settings: SolverSettings) {
+        self.settings = settings;
+        self.pcg.invalidate_preconditioner();
     }
 }
 

@@ -280,6 +280,14 @@ fn every_multigrid_option_solves_like_dic() {
         MultigridOptions { cycle: Cycle::V, ..Default::default() },
         MultigridOptions { split_sums: true, ..Default::default() },
         MultigridOptions { cycle: Cycle::V, split_sums: true, ..Default::default() },
+        MultigridOptions { precision: Precision::Single, ..Default::default() },
+        MultigridOptions { residual: Residual::FromSweep, ..Default::default() },
+        MultigridOptions {
+            precision: Precision::Single,
+            residual: Residual::FromSweep,
+            split_sums: true,
+            ..Default::default()
+        },
     ];
     for (nx, ny, periodic_y) in [(60, 40, false), (60, 40, true), (120, 100, false)] {
         let c = case(nx, ny, [true, periodic_y]);
@@ -298,15 +306,52 @@ fn every_multigrid_option_solves_like_dic() {
 #[test]
 fn split_sums_give_the_same_bits_on_one_and_two_threads() {
     // The four partial sums have a fixed order, and the block smoother's blocks do not depend on the
-    // thread count (block_smoother_gives_the_same_bits_on_one_and_two_threads).
-    let c = case(120, 100, [true, false]);
-    let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > 9.9).collect();
-    let option = MultigridOptions { split_sums: true, ..Default::default() };
-    let solve = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| solve_in(&mut PressureSystem::new(multigrid_settings(option)), &c, &dirichlet, 0.0).0)
-    };
-    assert!(solve(1) == solve(2), "the split-sum solution differs between 1 and 2 threads");
+    // thread count (block_smoother_gives_the_same_bits_on_one_and_two_threads); nor do the f32 copy and
+    // the residual from the sweep, on the parallel finest level (12,000 rows) and on a serial one (2,400).
+    let options = [
+        MultigridOptions { split_sums: true, ..Default::default() },
+        MultigridOptions {
+            precision: Precision::Single,
+            residual: Residual::FromSweep,
+            ..Default::default()
+        },
+    ];
+    for (nx, ny) in [(120, 100), (60, 40)] {
+        let c = case(nx, ny, [true, false]);
+        let top = ny as f64 * 0.1 - 0.1;
+        let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > top).collect();
+        for option in options {
+            let solve = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let mut system = PressureSystem::new(multigrid_settings(option));
+                pool.install(|| solve_in(&mut system, &c, &dirichlet, 0.0).0)
+            };
+            assert!(solve(1) == solve(2), "{option:?} {nx} x {ny}: differs between 1 and 2 threads");
+        }
+    }
+}
+
+#[test]
+fn the_cheaper_cycles_need_no_more_iterations() {
+    // The f32 copy rounds the finest matrix at 6e-8 relative and the residual from the sweep drops a
+    // rounding residual: either leaves the cycle the same preconditioner to far better than its
+    // contraction (about 0.2 an iteration), so the iteration count to 1e-12 may differ by one at most.
+    for (nx, ny) in [(60, 40), (120, 100)] {
+        let c = case(nx, ny, [true, false]);
+        let top = ny as f64 * 0.1 - 0.1;
+        let dirichlet: Vec<bool> = c.positions.iter().map(|p| p.y > top).collect();
+        let iterations = |option: MultigridOptions| {
+            solve_in(&mut PressureSystem::new(multigrid_settings(option)), &c, &dirichlet, 0.0).1.iterations
+        };
+        let default = iterations(MultigridOptions::default());
+        for option in [
+            MultigridOptions { precision: Precision::Single, ..Default::default() },
+            MultigridOptions { residual: Residual::FromSweep, ..Default::default() },
+        ] {
+            let cheaper = iterations(option);
+            assert!(cheaper.abs_diff(default) <= 1, "{option:?} {nx} x {ny}: {cheaper} against {default}");
+        }
+    }
 }
 
 #[test]

@@ -122,6 +122,13 @@ impl Simulation {
         self.parameters.dt = dt;
     }
 
+    /// Sets the pressure solver's settings of the next steps (for benchmarks that compare solver options
+    /// on the same flow).
+    pub fn set_solver_settings(&mut self, settings: mps_pressure::SolverSettings) {
+        self.parameters.pressure.solver = settings;
+        self.pressure.set_settings(settings);
+    }
+
     /// The recirculation (flow conditioner and warm-up), for tunnel scenes.
     pub fn recirculation(&self) -> Option<&Recirculation> {
         self.recirculation.as_ref()
@@ -154,9 +161,11 @@ impl Simulation {
         self.timings
     }
 
-    /// Sets the phase timings back to zero.
+    /// Sets the phase timings back to zero, and the pressure solve's parts
+    /// ([`PressureSystem::solve_times`]).
     pub fn reset_timings(&mut self) {
         self.timings = PhaseTimes::default();
+        self.pressure.reset_solve_times();
     }
 
     /// Records the collision force ([`Simulation::collision_forces`]) and the reaction of the pair terms
@@ -219,6 +228,13 @@ impl Simulation {
     /// The pressure system of the last step (its matrix and product, for the benches' SpMV floor).
     pub fn pressure_system(&self) -> &PressureSystem {
         &self.pressure
+    }
+
+    /// The pressure system of the last step, to solve it again (benchmarks comparing solver settings on one
+    /// system). A solve changes nothing the next step reads except a multigrid hierarchy kept across
+    /// steps (`rebuild_every` above 1), which it ages by one solve.
+    pub fn pressure_system_mut(&mut self) -> &mut PressureSystem {
+        &mut self.pressure
     }
 
     /// Operators over the current state.

@@ -163,6 +163,8 @@ pub(super) const FIELD_COMMENTS: &[(&str, &str)] = &[
     ("pressure.solver.multigrid.refresh", "What the solves between rebuilds keep. Default `Galerkin`."),
     ("pressure.solver.multigrid.cycle", "Cycle shape. Default `W`."),
     ("pressure.solver.multigrid.split_sums", "Sum every matrix row of the cycle (smoother sweeps and residuals) and of the conjugate-gradient product in four interleaved partial sums instead of one running sum. Default `false`."),
+    ("pressure.solver.multigrid.precision", "Values of the cycle's matrices. Default `Double`."),
+    ("pressure.solver.multigrid.residual", "The residual after the pre-smoothing sweep. Default `Full`."),
     ("free_surface", "Free-surface detection. Default `None`."),
     ("free_surface.threshold", "A fluid or wall particle with `n* < threshold n0` is a surface particle (`P = 0`). Default `0.97`."),
     ("collision", "Collision safety net, with its wall-penetration guard (`penetration_limit`, default 0.5 l0 below the surface; see `CollisionModel`). Default `None`."),
