@@ -308,7 +308,6 @@ pub(crate) struct Multigrid {
     coarse_factor: Vec<f64>,
     coarse_n: usize,
     singular: bool,
-    marker: Vec<usize>,
     scratch: Scratch,
     /// Cycle shape and row sums of [`Multigrid::apply`], set by [`Multigrid::configure`].
     options: MultigridOptions,
@@ -322,9 +321,28 @@ struct Scratch {
     start: Vec<usize>,
     members: Vec<usize>,
     cursor: Vec<usize>,
-    row: Vec<(usize, f64)>,
     first_pass: Vec<u32>,
+    /// The Galerkin product's coarse rows, [`GALERKIN_ROWS`] to a part, computed in parallel.
+    parts: Vec<GalerkinPart>,
 }
+
+/// Coarse rows of one part of the Galerkin product, before they are joined into the level's matrix.
+#[derive(Default)]
+struct GalerkinPart {
+    indices: Vec<u32>,
+    data: Vec<f64>,
+    /// Entries of every row of the part.
+    lens: Vec<usize>,
+    /// The diagonal's position in every row, from the row's start.
+    diagonal: Vec<usize>,
+    /// Slot of every coarse column in the row being built (`usize::MAX`: not in it).
+    marker: Vec<usize>,
+    row: Vec<(usize, f64)>,
+}
+
+/// Coarse rows a part of the parallel Galerkin product computes. Every row is computed by the same
+/// sequential code whatever the parts, so the product's bits do not depend on this or on the threads.
+const GALERKIN_ROWS: usize = 1024;
 
 impl Multigrid {
     /// Builds the hierarchy for `a`, whose column indices are also given as `indices` (u32: a quarter less
@@ -360,7 +378,7 @@ impl Multigrid {
                 } else {
                     Csr::default()
                 };
-                galerkin(view, &aggregate, nc, &mut next, &mut self.marker, &mut self.scratch);
+                galerkin(view, &aggregate, nc, &mut next, &mut self.scratch);
                 self.levels[depth].aggregate = aggregate;
                 self.levels[depth].matrix = current;
                 (nc, next)
@@ -449,7 +467,7 @@ impl Multigrid {
             };
             let mut next = std::mem::take(&mut self.levels[depth + 1].matrix);
             let nc = next.rows();
-            galerkin(view, &self.levels[depth].aggregate, nc, &mut next, &mut self.marker, &mut self.scratch);
+            galerkin(view, &self.levels[depth].aggregate, nc, &mut next, &mut self.scratch);
             self.levels[depth].matrix = current;
             self.levels[depth + 1].matrix = next;
         }
@@ -665,18 +683,13 @@ fn aggregate_rows(a: View<'_>, aggregate: &mut Vec<u32>, first_pass: &mut Vec<u3
     count as usize
 }
 
-/// `A_c = P^T A P` for the piecewise-constant prolongation of `aggregate`.
-fn galerkin(
-    a: View<'_>,
-    aggregate: &[u32],
-    nc: usize,
-    out: &mut Csr,
-    marker: &mut Vec<usize>,
-    scratch: &mut Scratch,
-) {
+/// `A_c = P^T A P` for the piecewise-constant prolongation of `aggregate`: each coarse row sums the rows of
+/// its members, columns merged by aggregate in the order met and then sorted; the rows are built in
+/// parallel parts of [`GALERKIN_ROWS`] and joined in order.
+fn galerkin(a: View<'_>, aggregate: &[u32], nc: usize, out: &mut Csr, scratch: &mut Scratch) {
     // Members of each aggregate (counting sort).
     let n = a.rows();
-    let Scratch { start, members, cursor, row, .. } = scratch;
+    let Scratch { start, members, cursor, parts, .. } = scratch;
     start.clear();
     start.resize(nc + 1, 0);
     for &g in aggregate {
@@ -693,45 +706,78 @@ fn galerkin(
         members[cursor[g as usize]] = i;
         cursor[g as usize] += 1;
     }
-    marker.clear();
-    marker.resize(nc, usize::MAX);
+    let count = nc.div_ceil(GALERKIN_ROWS);
+    if parts.len() < count {
+        parts.resize_with(count, GalerkinPart::default);
+    }
+    let (start, members) = (&start[..], &members[..]);
+    parts[..count].par_iter_mut().enumerate().for_each(|(p, part)| {
+        let rows = p * GALERKIN_ROWS..((p + 1) * GALERKIN_ROWS).min(nc);
+        galerkin_rows(a, aggregate, start, members, rows, nc, part);
+    });
     out.indptr.clear();
     out.indices.clear();
     out.data.clear();
     out.diagonal.clear();
     out.indptr.push(0);
-    for c in 0..nc {
-        let row_start = out.indices.len();
+    for part in &parts[..count] {
+        for (&len, &diagonal) in part.lens.iter().zip(&part.diagonal) {
+            out.diagonal.push(out.indptr[out.indptr.len() - 1] + diagonal);
+            out.indptr.push(out.indptr[out.indptr.len() - 1] + len);
+        }
+        out.indices.extend_from_slice(&part.indices);
+        out.data.extend_from_slice(&part.data);
+    }
+}
+
+/// The coarse rows `rows` of [`galerkin`] into `part`.
+fn galerkin_rows(
+    a: View<'_>,
+    aggregate: &[u32],
+    start: &[usize],
+    members: &[usize],
+    rows: std::ops::Range<usize>,
+    nc: usize,
+    part: &mut GalerkinPart,
+) {
+    let GalerkinPart { indices, data, lens, diagonal, marker, row } = part;
+    indices.clear();
+    data.clear();
+    lens.clear();
+    diagonal.clear();
+    marker.clear();
+    marker.resize(nc, usize::MAX);
+    for c in rows {
+        let row_start = indices.len();
         for &i in &members[start[c]..start[c + 1]] {
             for k in a.indptr[i]..a.indptr[i + 1] {
                 let g = aggregate[a.indices[k] as usize] as usize;
-                if marker[g] == usize::MAX || marker[g] < row_start {
-                    marker[g] = out.indices.len();
-                    out.indices.push(g as u32);
-                    out.data.push(a.data[k]);
+                if marker[g] == usize::MAX {
+                    marker[g] = indices.len();
+                    indices.push(g as u32);
+                    data.push(a.data[k]);
                 } else {
-                    out.data[marker[g]] += a.data[k];
+                    data[marker[g]] += a.data[k];
                 }
             }
         }
         // Sort the row by column.
         row.clear();
-        row.extend(
-            out.indices[row_start..].iter().map(|&c| c as usize).zip(out.data[row_start..].iter().copied()),
-        );
+        row.extend(indices[row_start..].iter().map(|&c| c as usize).zip(data[row_start..].iter().copied()));
         row.sort_unstable_by_key(|e| e.0);
         for (k, &(col, val)) in row.iter().enumerate() {
-            out.indices[row_start + k] = col as u32;
-            out.data[row_start + k] = val;
+            indices[row_start + k] = col as u32;
+            data[row_start + k] = val;
             if col == c {
-                out.diagonal.push(row_start + k);
+                diagonal.push(k);
             }
         }
-        // Reset markers of this row.
-        for k in row_start..out.indices.len() {
-            marker[out.indices[k] as usize] = usize::MAX;
+        // Reset the markers of this row.
+        for &g in &indices[row_start..] {
+            marker[g as usize] = usize::MAX;
         }
-        out.indptr.push(out.indices.len());
+        lens.push(indices.len() - row_start);
+        debug_assert_eq!(diagonal.len(), lens.len(), "coarse row {c} without its diagonal");
     }
 }
 
