@@ -115,6 +115,8 @@ struct Sample {
     floor: [f64; 6],
     bytes: [usize; 6],
     spmv: f64,
+    /// The one-core product with the solver's u32 columns (NaN before a solve).
+    solver_product: f64,
     iterations: f64,
     builds: f64,
     /// The solve's parts, seconds a step: setup, products, preconditioner on the finest level and below
@@ -245,10 +247,11 @@ fn measure(sim: &mut Simulation, steps: usize) -> Result<Sample> {
         t.particle_bytes * n + if t.list { list_bytes } else { 0 } + if t.matrix { matrix_bytes } else { 0 }
     });
     let spmv = one_core_spmv(sim);
+    let solver_product = one_core_solver_product(sim).unwrap_or(f64::NAN);
     let buffer = vec![1u64; bytes.iter().max().copied().unwrap_or(0) / 8 + 1];
     let mut floor = bytes.map(|b| streaming_read(&buffer[..b / 8 + 1]));
     floor[3] = iterations * spmv;
-    Ok(Sample { time, floor, bytes, spmv, iterations, builds, solve_parts })
+    Ok(Sample { time, floor, bytes, spmv, solver_product, iterations, builds, solve_parts })
 }
 
 /// Solves the last step's system again with every variant in turn, `reps` times each, interleaved, from
@@ -301,7 +304,8 @@ fn frozen_solves(sim: &mut Simulation, variants: &[SolverSettings], reps: usize)
     Ok(())
 }
 
-/// Median seconds of one SpMV of the step's pressure matrix in a 1-thread pool.
+/// Median seconds of one SpMV of the step's pressure matrix in a 1-thread pool: the historical floor
+/// (`PressureSystem::apply`, usize columns), the one every ratio here and in docs/performance.md divides by.
 fn one_core_spmv(sim: &Simulation) -> f64 {
     let system = sim.pressure_system();
     let rows = system.unknowns().len();
@@ -309,6 +313,18 @@ fn one_core_spmv(sim: &Simulation) -> f64 {
     let mut y = vec![0.0; rows];
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
     median_seconds(9, || pool.install(|| system.apply(black_box(&x), &mut y)))
+}
+
+/// Median seconds of one product as the solver's iterations compute it (u32 columns), in a 1-thread pool;
+/// `None` when the system has not been solved.
+fn one_core_solver_product(sim: &Simulation) -> Option<f64> {
+    let system = sim.pressure_system();
+    let rows = system.unknowns().len();
+    let x: Vec<f64> = (0..rows).map(|r| (r as f64 * 0.37).sin()).collect();
+    let mut y = vec![0.0; rows];
+    system.apply_as_solved(&x, &mut y)?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
+    Some(median_seconds(9, || pool.install(|| _ = system.apply_as_solved(black_box(&x), &mut y))))
 }
 
 /// Median seconds of a parallel read of every word of `words`.
@@ -370,9 +386,10 @@ fn report(case: BenchCase, sim: &Simulation, steps: usize, samples: &[Sample]) {
         med(&|s| step(s) / s.floor.iter().sum::<f64>()),
     );
     println!(
-        "One-core SpMV {:.3} ms; step / SpMV {:.0}; PCG iterations {:.1} a step, solve / iterations = {:.1} \
-         SpMVs an iteration; neighbour builds {:.2} a step.\n",
+        "One-core SpMV {:.3} ms (the solver's own product, u32 columns: {:.3} ms); step / SpMV {:.0}; PCG \
+         iterations {:.1} a step, solve / iterations = {:.1} SpMVs an iteration; neighbour builds {:.2} a step.\n",
         ms * med(&|s| s.spmv),
+        ms * med(&|s| s.solver_product),
         med(&|s| step(s) / s.spmv),
         med(&|s| s.iterations),
         med(&|s| s.time[3] / (s.iterations * s.spmv)),

@@ -108,6 +108,23 @@ pub(crate) struct Pcg {
 }
 
 impl Pcg {
+    /// `y = a x` as the iterations compute it, with the u32 columns of the last solve (`None` if they are not
+    /// `a`'s: no solve of `a` yet).
+    pub(crate) fn product(
+        &self,
+        a: &CsMat<f64>,
+        settings: &SolverSettings,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> Option<()> {
+        if self.columns.len() != a.nnz() {
+            return None;
+        }
+        let product = if settings.multigrid.split_sums { spmv_u32_split } else { spmv_u32 };
+        product(a, &self.columns, x, y);
+        Some(())
+    }
+
     /// Zeroes the accumulated [`SolveTimes`].
     pub(crate) fn reset_times(&mut self) {
         self.times = SolveTimes::default();

@@ -351,6 +351,13 @@ impl PressureSystem {
         spmv(&self.matrix, x, y);
     }
 
+    /// The product the conjugate gradient's iterations compute (the matrix's columns as u32, 12 bytes a
+    /// nonzero against [`PressureSystem::apply`]'s 16, and the settings' row sums), for benchmarks; `None`
+    /// before the current matrix has been solved once.
+    pub fn apply_as_solved(&self, x: &[f64], y: &mut [f64]) -> Option<()> {
+        self.pcg.product(&self.matrix, &self.settings, x, y)
+    }
+
     /// Makes the next solve rebuild its preconditioner from scratch: to be called when the particles (and
     /// so the unknowns) were renumbered, which a multigrid hierarchy kept across steps
     /// ([`crate::MultigridOptions::rebuild_every`]) cannot see from the matrix alone.
