@@ -91,6 +91,10 @@ fn cases(quick: bool, out: &Path) -> Vec<StudyCase> {
             format!("setup.analysis_start={start}"),
             "--set".into(),
             "output.recording=false".into(),
+            // Every axis is measured at the tight tolerance, the reference of the tolerance axis (the
+            // cylinder case itself solves to 1e-6 since session 18: that choice is read off this axis).
+            "--set".into(),
+            "pressure.solver.tolerance=1e-8".into(),
         ]
     };
     let mut list = Vec::new();
