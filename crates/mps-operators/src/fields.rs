@@ -62,6 +62,10 @@ pub struct Operators<'a> {
     /// [`Operators::pressure_gradient`] (values from [`Operators::dummy_pressure`]). Off unless
     /// [`Operators::with_dummy_pressure`] turns it on: the seed paper leaves dummies out.
     pub dummies_carry_pressure: bool,
+    /// Per particle, whether it may have a boundary neighbour of a body ([`Operators::body_neighbourhood`]
+    /// of the same neighbour list), so that the body-force and reaction sums skip the rest without a walk.
+    /// `None`: every particle is walked.
+    pub near_bodies: Option<&'a [bool]>,
 }
 
 impl<'a> Operators<'a> {
@@ -73,12 +77,45 @@ impl<'a> Operators<'a> {
         constants: &'a ReferenceConstants,
     ) -> Self {
         debug_assert_eq!(positions.len(), kinds.len());
-        Self { positions, kinds, neighbours, constants, dummies_carry_pressure: false }
+        Self { positions, kinds, neighbours, constants, dummies_carry_pressure: false, near_bodies: None }
     }
 
     /// The same operators with the dummy layers carrying pressure in the pressure gradient (`on`).
     pub fn with_dummy_pressure(self, on: bool) -> Self {
         Self { dummies_carry_pressure: on, ..self }
+    }
+
+    /// The same operators with the mask of [`Operators::body_neighbourhood`], which must have been
+    /// computed from this neighbour list (the same build) and these kinds and body ids.
+    pub fn with_body_neighbourhood(self, near_bodies: &'a [bool]) -> Self {
+        debug_assert_eq!(near_bodies.len(), self.positions.len());
+        Self { near_bodies: Some(near_bodies), ..self }
+    }
+
+    /// Marks in `out` the fluid particles with a wall or dummy particle of any body (`body[j] !=
+    /// NO_BODY`) among their neighbour-list candidates. The candidates are every particle within the list's
+    /// radius plus skin at its build, so while the list stays valid no unmarked particle has a body
+    /// particle within any query radius: the body sums ([`Operators::viscous_body_force`], the reactions)
+    /// get exactly zero from it and may skip it. Depends only on the list's rows, kinds and body ids, so it
+    /// is computed once per build.
+    ///
+    /// Why: a few hundred fluid particles touch a body; without the mask each body sum tests every
+    /// candidate of every fluid particle.
+    pub fn body_neighbourhood(&self, body: &[u32], out: &mut [bool]) {
+        let on_body = |j: u32| {
+            let j = j as usize;
+            self.kinds[j] != ParticleKind::Fluid && body[j] != mps_core::NO_BODY
+        };
+        out.par_iter_mut().enumerate().for_each(|(i, near)| {
+            *near = self.kinds[i] == ParticleKind::Fluid
+                && self.neighbours.candidates(i).iter().any(|&j| on_body(j));
+        });
+    }
+
+    /// Whether particle `i` may have a body neighbour (always, without the mask).
+    #[inline]
+    pub(crate) fn may_touch_body(&self, i: usize) -> bool {
+        self.near_bodies.is_none_or(|m| m[i])
     }
 
     /// Whether neighbours of this kind take part in the pressure gradient.

@@ -264,15 +264,15 @@ impl Operators<'_> {
         let re = c.laplacian_radius;
         let lap = c.laplacian_coefficient();
         mps_core::deterministic_sum(self.positions.len(), |i| {
-            if self.kinds[i] != ParticleKind::Fluid {
+            if self.kinds[i] != ParticleKind::Fluid || !self.may_touch_body(i) {
                 return DVec2::ZERO;
             }
             let mut f = DVec2::ZERO;
             let mut foot = None;
-            for nb in self.neighbours.neighbours(i, self.positions, re) {
-                if self.kinds[nb.j] == ParticleKind::Fluid || boundary.body[nb.j] != body_id {
-                    continue;
-                }
+            // Kind and body first: most fluid particles have no neighbour on this body, and the test
+            // spares them every candidate's distance (the same pairs in the same order as a full walk).
+            let on_body = |j: usize| self.kinds[j] != ParticleKind::Fluid && boundary.body[j] == body_id;
+            for nb in self.neighbours.neighbours_where(i, self.positions, re, on_body) {
                 let foot = *foot.get_or_insert_with(|| self.surface_foot(i, boundary));
                 let uj = boundary.velocity_seen_by(nb.j, velocity[i], velocity[nb.j], nb.displacement, foot);
                 f -= mass * viscosity * lap * (uj - velocity[i]) * weight(nb.distance, re);

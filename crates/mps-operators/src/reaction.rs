@@ -59,7 +59,7 @@ impl Operators<'_> {
         let bodies = &bodies[..bodies.len().min(MAX_REACTION_BODIES)];
         mps_core::deterministic_sum(self.positions.len(), |i| {
             let mut out = PerBody::default();
-            if self.kinds[i] != ParticleKind::Fluid || viscosity <= 0.0 {
+            if self.kinds[i] != ParticleKind::Fluid || viscosity <= 0.0 || !self.may_touch_body(i) {
                 return out;
             }
             let ui = velocity[i];
@@ -104,7 +104,7 @@ impl Operators<'_> {
         let bodies = &bodies[..bodies.len().min(MAX_REACTION_BODIES)];
         mps_core::deterministic_sum(self.positions.len(), |i| {
             let mut out = PerBody::default();
-            if self.kinds[i] != ParticleKind::Fluid {
+            if self.kinds[i] != ParticleKind::Fluid || !self.may_touch_body(i) {
                 return out;
             }
             // Most fluid particles have no boundary neighbour of a body: they are told apart by kinds and

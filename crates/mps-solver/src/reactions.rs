@@ -17,7 +17,7 @@ impl Simulation {
             return;
         }
         let Self { particles: p, parameters: prm, workspace: w, neighbours, constants, .. } = self;
-        let ops = Operators::new(&p.position, &p.kind, neighbours, constants);
+        let ops = w.with_near_bodies(Operators::new(&p.position, &p.kind, neighbours, constants));
         let boundary = boundary_of(p, &prm.wall_models);
         let gradient = prm.corrected_laplacian.then_some(&w.velocity_gradient[..]);
         let viscous = if prm.viscosity > 0.0 {
@@ -55,7 +55,8 @@ impl Simulation {
             return;
         }
         let Self { particles: p, parameters: prm, workspace: w, neighbours, constants, .. } = self;
-        let ops = Operators::new(&p.position, &p.kind, neighbours, constants)
+        let ops = w
+            .with_near_bodies(Operators::new(&p.position, &p.kind, neighbours, constants))
             .with_dummy_pressure(prm.pressure.dummy_pressure);
         let form = prm.pressure.gradient;
         let corrected = prm.pressure.corrected_gradient;

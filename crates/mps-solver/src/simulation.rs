@@ -3,7 +3,7 @@
 
 use glam::DVec2;
 use mps_conditioner::{ConditionerState, Recirculation, RegionForcing};
-use mps_core::{Domain, ParticleKind, Particles, ReferenceConstants};
+use mps_core::{Domain, NO_BODY, ParticleKind, Particles, ReferenceConstants};
 use mps_neighbours::NeighbourList;
 use mps_operators::{BodyForce, Boundary, MAX_REACTION_BODIES, Operators, WallModel};
 use mps_pressure::PressureSystem;
@@ -56,7 +56,16 @@ impl Simulation {
         let neighbours = NeighbourList::new(domain, constants.max_radius(), skin)
             .map_err(|source| SimulationError::Neighbours { step: 0, time: 0.0, source })?
             .with_inner_radius(constants.number_density_radius.max(constants.gradient_radius));
-        let workspace = Workspace::new(particles.len(), &parameters);
+        let mut workspace = Workspace::new(particles.len(), &parameters);
+        // The body sums' mask exists only where there are bodies to sum over.
+        let body_particles = particles
+            .kind
+            .iter()
+            .zip(&particles.body)
+            .any(|(&k, &b)| k != ParticleKind::Fluid && b != NO_BODY);
+        if body_particles {
+            workspace.near_bodies.resize(particles.len(), false);
+        }
         let pressure = PressureSystem::new(parameters.pressure.solver);
         let mut sim = Self {
             particles,
@@ -239,7 +248,9 @@ impl Simulation {
 
     /// Operators over the current state.
     pub fn operators(&self) -> Operators<'_> {
-        Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants)
+        let ops =
+            Operators::new(&self.particles.position, &self.particles.kind, &self.neighbours, &self.constants);
+        self.workspace.with_near_bodies(ops)
     }
 
     /// Boundary data over the current state.

@@ -84,7 +84,13 @@ impl Simulation {
             step,
             time,
             source,
-        })
+        })?;
+        let (p, w) = (&self.particles, &mut self.workspace);
+        if !w.near_bodies.is_empty() {
+            let ops = Operators::new(&p.position, &p.kind, &self.neighbours, &self.constants);
+            ops.body_neighbourhood(&p.body, &mut w.near_bodies);
+        }
+        Ok(())
     }
 
     /// Rebuilds the neighbour list if it is no longer valid (`NeighbourList::is_valid_for`). Returns

@@ -2,7 +2,7 @@
 
 use glam::{DMat2, DVec2};
 use mps_core::PermuteScratch;
-use mps_operators::WallPush;
+use mps_operators::{Operators, WallPush};
 
 use crate::StepParameters;
 
@@ -39,9 +39,17 @@ pub struct Workspace {
     pub(crate) order: Vec<u32>,
     /// Scratch of `Particles::permute`.
     pub(crate) permute: PermuteScratch,
+    /// `Operators::body_neighbourhood` of the current neighbour list (recomputed at every build), or
+    /// empty in a scene without body particles.
+    pub(crate) near_bodies: Vec<bool>,
 }
 
 impl Workspace {
+    /// `ops` with the body sums' mask of the current neighbour list, where the scene has bodies.
+    pub(crate) fn with_near_bodies<'a>(&'a self, ops: Operators<'a>) -> Operators<'a> {
+        if self.near_bodies.is_empty() { ops } else { ops.with_body_neighbourhood(&self.near_bodies) }
+    }
+
     /// Buffers for `n` particles and the models `parameters` switch on.
     pub fn new(n: usize, parameters: &StepParameters) -> Self {
         let mut s = Self::default();

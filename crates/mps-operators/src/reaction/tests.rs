@@ -155,3 +155,52 @@ fn the_minimum_pressure_reaction_is_that_of_the_pair_terms_and_zero_under_unifor
         );
     }
 }
+
+/// The body sums skip the particles the mask leaves out, and must lose nothing by it: built with a skin,
+/// then evaluated after the particles moved within it, the masked and the full sums agree to the bit, and
+/// the mask does leave particles out (the channel's middle rows are beyond the Laplacian radius of both
+/// walls), so the test compares two different walks.
+#[test]
+fn the_body_neighbourhood_mask_changes_no_body_sum() {
+    let l0 = 0.1;
+    let mut c = channel(l0);
+    let constants = ReferenceConstants::from_lattice(l0, KernelRadii::default());
+    let mut list = NeighbourList::new(c.domain, constants.max_radius(), 0.4 * l0).unwrap();
+    list.build(&c.x).unwrap();
+    let ops = Operators::new(&c.x, &c.kind, &list, &constants);
+    let mut near = vec![false; c.x.len()];
+    ops.body_neighbourhood(&c.body, &mut near);
+    let marked = near.iter().filter(|&&m| m).count();
+    let fluid = c.kind.iter().filter(|&&k| k == ParticleKind::Fluid).count();
+    assert!(marked > 0 && marked < fluid, "{marked} of {fluid} fluid particles marked");
+    // Move the fluid by less than half the skin each, as a valid list allows.
+    for (k, (x, kind)) in c.x.iter_mut().zip(&c.kind).enumerate() {
+        if *kind == ParticleKind::Fluid {
+            *x += 0.12 * l0 * DVec2::new((k as f64).sin(), (2.3 * k as f64).cos());
+        }
+    }
+    assert!(list.is_valid_for(&c.x));
+    let (pressure, velocity) = pressure_and_velocity(&c);
+    let models = [WallModel::NoSlipMirror { beta_max: 6.0, height: MirrorHeight::PairPlane }; 2];
+    let boundary = Boundary { body: &c.body, normal: &c.normal, depth: &c.depth, models: &models };
+    let full = Operators::new(&c.x, &c.kind, &list, &constants).with_dummy_pressure(true);
+    let masked = full.with_body_neighbourhood(&near);
+    let minimum: Vec<f64> = pressure.iter().map(|p| p - 5.0).collect();
+    for body in [0, 1] {
+        assert_eq!(
+            full.viscous_body_force(body, &velocity, &boundary, 1000.0, 0.01),
+            masked.viscous_body_force(body, &velocity, &boundary, 1000.0, 0.01),
+        );
+    }
+    let bodies = [0, 1];
+    assert_eq!(
+        full.viscous_reaction(&bodies, &velocity, &boundary, None, 1000.0, 0.01),
+        masked.viscous_reaction(&bodies, &velocity, &boundary, None, 1000.0, 0.01),
+    );
+    let form = GradientForm::MinimumPressure;
+    assert_eq!(
+        full.pressure_reaction(&bodies, &c.body, &pressure, &minimum, form, true),
+        masked.pressure_reaction(&bodies, &c.body, &pressure, &minimum, form, true),
+    );
+    assert_ne!(full.viscous_body_force(0, &velocity, &boundary, 1000.0, 0.01), DVec2::ZERO);
+}
