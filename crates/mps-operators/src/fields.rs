@@ -404,6 +404,56 @@ impl<'a> Operators<'a> {
         });
     }
 
+    /// [`Operators::number_density`] into `density` and [`Operators::divergence`] into `divergence` in
+    /// one neighbour walk (both run over the neighbours within the same radius, the divergence over those
+    /// that carry pressure): each sum gets the same terms in the same order as from its own walk, so the
+    /// bits are those of the two calls. Only with the number-density radius equal to the gradient radius
+    /// (the default); otherwise it makes the two calls.
+    pub fn number_density_and_divergence(
+        &self,
+        velocity: &[DVec2],
+        boundary: &Boundary<'_>,
+        density: &mut [f64],
+        divergence: &mut [f64],
+    ) {
+        let re = self.constants.gradient_radius;
+        if self.constants.number_density_radius != re {
+            self.number_density(density);
+            self.divergence(velocity, boundary, divergence);
+            return;
+        }
+        let c = self.constants.gradient_coefficient();
+        let free_slip_normal = |k: usize| {
+            (self.kinds[k] != ParticleKind::Fluid && boundary.model_of(k) == WallModel::FreeSlip)
+                .then(|| boundary.normal[k])
+        };
+        density.par_iter_mut().zip(divergence.par_iter_mut()).enumerate().for_each(|(i, (n, d))| {
+            if !self.kinds[i].has_pressure() {
+                *n =
+                    self.neighbours.neighbours(i, self.positions, re).map(|nb| weight(nb.distance, re)).sum();
+                *d = 0.0;
+                return;
+            }
+            let normal_i = free_slip_normal(i);
+            // `sum` of the number density starts from -0.0 as `Iterator::sum` of f64 does.
+            let (mut weights, mut sum) = (-0.0, 0.0);
+            for nb in self.neighbours.neighbours(i, self.positions, re) {
+                let w = weight(nb.distance, re);
+                weights += w;
+                if !self.kinds[nb.j].has_pressure() {
+                    continue;
+                }
+                let mut du = velocity[nb.j] - velocity[i];
+                if let Some(n) = normal_i.or_else(|| free_slip_normal(nb.j)) {
+                    du = du.dot(n) * n;
+                }
+                sum += du.dot(nb.displacement) * w / (nb.distance * nb.distance);
+            }
+            *n = weights;
+            *d = c * sum;
+        });
+    }
+
     /// Vorticity `dv/dx - du/dy` (1/s) on fluid particles (zero elsewhere): the curl of the Eq. 5 gradient
     /// applied to each velocity component, over all neighbours. Boundary particles present the velocity of
     /// their wall model, as in the viscous term: a no-slip wall shows its boundary-layer vorticity, a free-slip

@@ -316,13 +316,14 @@ fn assemble_pressure(
     w: &mut Workspace,
     prm: &StepParameters,
 ) -> Result<(), PressureError> {
-    ops.number_density(number_density);
-    let n0 = ops.constants.number_density;
-    free_surface_flags(ops.kinds, number_density, prm.free_surface_threshold, n0, &mut w.dirichlet);
     let mixed = matches!(prm.pressure.source, SourceTerm::Mixed { .. });
     if mixed {
-        ops.divergence(velocity, boundary, &mut w.divergence);
+        ops.number_density_and_divergence(velocity, boundary, number_density, &mut w.divergence);
+    } else {
+        ops.number_density(number_density);
     }
+    let n0 = ops.constants.number_density;
+    free_surface_flags(ops.kinds, number_density, prm.free_surface_threshold, n0, &mut w.dirichlet);
     let inputs = PressureInputs {
         number_density,
         divergence: mixed.then_some(&w.divergence[..]),

@@ -500,3 +500,41 @@ fn the_nearest_surface_height_is_the_pair_plane_on_a_flat_wall_and_at_a_corner_f
         .unwrap();
     assert!((plane[corner] - nearest[corner]).length() < 1e-12 * plane[corner].length().max(1.0));
 }
+
+/// The fused walk of the assembly gives both fields to the bit: over a free-slip wall (whose pairs take the
+/// normal projection) and a no-slip one, on a disordered arrangement with a non-uniform velocity, dummies
+/// included (number density only).
+#[test]
+fn number_density_and_divergence_in_one_walk_are_the_two_walks() {
+    let l0 = 0.1;
+    let mut l = lattice(24, 24, l0, [true, false]);
+    let n = l.positions.len();
+    let (mut body, mut normal) = (vec![mps_core::NO_BODY; n], vec![DVec2::ZERO; n]);
+    for k in 0..n {
+        let row = k / 24;
+        if row < 3 || row > 20 {
+            let wall = row == 2 || row == 21;
+            l.kinds[k] = if wall { ParticleKind::Wall } else { ParticleKind::Dummy };
+            body[k] = u32::from(row > 20);
+            normal[k] = if row < 3 { DVec2::Y } else { -DVec2::Y };
+        } else {
+            let a = k as f64;
+            l.positions[k] += 0.2 * l0 * DVec2::new((0.7 * a).sin(), (1.3 * a).cos());
+        }
+    }
+    l.list.build(&l.positions).unwrap();
+    let depth = vec![0.5 * l0; n];
+    let velocity: Vec<DVec2> = l.positions.iter().map(|p| DVec2::new(p.y * p.y, (3.0 * p.x).sin())).collect();
+    let models = [WallModel::FreeSlip, WallModel::NoSlip];
+    let boundary = Boundary { body: &body, normal: &normal, depth: &depth, models: &models };
+    let (mut density, mut divergence) = (vec![0.0; n], vec![0.0; n]);
+    l.ops().number_density(&mut density);
+    l.ops().divergence(&velocity, &boundary, &mut divergence);
+    let (mut fused_density, mut fused_divergence) = (vec![1.0; n], vec![1.0; n]);
+    l.ops().number_density_and_divergence(&velocity, &boundary, &mut fused_density, &mut fused_divergence);
+    for k in 0..n {
+        assert_eq!(density[k].to_bits(), fused_density[k].to_bits(), "number density of particle {k}");
+        assert_eq!(divergence[k].to_bits(), fused_divergence[k].to_bits(), "divergence of particle {k}");
+    }
+    assert!(divergence.iter().any(|d| d.abs() > 1e-3), "a divergence-free field compares nothing");
+}
