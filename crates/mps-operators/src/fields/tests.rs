@@ -512,7 +512,7 @@ fn number_density_and_divergence_in_one_walk_are_the_two_walks() {
     let (mut body, mut normal) = (vec![mps_core::NO_BODY; n], vec![DVec2::ZERO; n]);
     for k in 0..n {
         let row = k / 24;
-        if row < 3 || row > 20 {
+        if !(3..=20).contains(&row) {
             let wall = row == 2 || row == 21;
             l.kinds[k] = if wall { ParticleKind::Wall } else { ParticleKind::Dummy };
             body[k] = u32::from(row > 20);
