@@ -281,12 +281,11 @@ fn frozen_solves(sim: &mut Simulation, variants: &[SolverSettings], reps: usize)
         "| solver | iterations | solve ms | setup | products | finest | coarse | vectors | in one-core SpMVs |"
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for (k, (settings, samples)) in variants.iter().zip(&times).enumerate() {
+    for (k, samples) in times.iter().enumerate() {
         let med = |f: &dyn Fn(&(f64, mps_pressure::SolveTimes)) -> f64| {
             median(&mut samples.iter().map(f).collect::<Vec<_>>())
         };
         let label = if k == 0 { "own".to_string() } else { format!("variant {k}") };
-        let _ = settings;
         println!(
             "| {label} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} |",
             med(&|s| s.1.iterations as f64),
@@ -308,11 +307,7 @@ fn frozen_solves(sim: &mut Simulation, variants: &[SolverSettings], reps: usize)
 /// (`PressureSystem::apply`, usize columns), the one every ratio here and in docs/performance.md divides by.
 fn one_core_spmv(sim: &Simulation) -> f64 {
     let system = sim.pressure_system();
-    let rows = system.unknowns().len();
-    let x: Vec<f64> = (0..rows).map(|r| (r as f64 * 0.37).sin()).collect();
-    let mut y = vec![0.0; rows];
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
-    median_seconds(9, || pool.install(|| system.apply(black_box(&x), &mut y)))
+    one_core_product(system.unknowns().len(), |x, y| system.apply(x, y))
 }
 
 /// Median seconds of one product as the solver's iterations compute it (u32 columns), in a 1-thread pool;
@@ -320,11 +315,16 @@ fn one_core_spmv(sim: &Simulation) -> f64 {
 fn one_core_solver_product(sim: &Simulation) -> Option<f64> {
     let system = sim.pressure_system();
     let rows = system.unknowns().len();
+    system.apply_as_solved(&vec![0.0; rows], &mut vec![0.0; rows])?;
+    Some(one_core_product(rows, |x, y| _ = system.apply_as_solved(x, y)))
+}
+
+/// Median seconds of `product(x, y)` over `rows` unknowns in a 1-thread pool.
+fn one_core_product(rows: usize, product: impl Fn(&[f64], &mut [f64]) + Sync) -> f64 {
     let x: Vec<f64> = (0..rows).map(|r| (r as f64 * 0.37).sin()).collect();
     let mut y = vec![0.0; rows];
-    system.apply_as_solved(&x, &mut y)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
-    Some(median_seconds(9, || pool.install(|| _ = system.apply_as_solved(black_box(&x), &mut y))))
+    median_seconds(9, || pool.install(|| product(black_box(&x), &mut y)))
 }
 
 /// Median seconds of a parallel read of every word of `words`.

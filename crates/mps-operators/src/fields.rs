@@ -381,10 +381,6 @@ impl<'a> Operators<'a> {
     pub fn divergence(&self, velocity: &[DVec2], boundary: &Boundary<'_>, out: &mut [f64]) {
         let re = self.constants.gradient_radius;
         let c = self.constants.gradient_coefficient();
-        let free_slip_normal = |k: usize| {
-            (self.kinds[k] != ParticleKind::Fluid && boundary.model_of(k) == WallModel::FreeSlip)
-                .then(|| boundary.normal[k])
-        };
         out.par_iter_mut().enumerate().for_each(|(i, d)| {
             if !self.kinds[i].has_pressure() {
                 *d = 0.0;
@@ -392,16 +388,38 @@ impl<'a> Operators<'a> {
             }
             let mut sum = 0.0;
             let unknown = |j: usize| self.kinds[j].has_pressure();
-            let normal_i = free_slip_normal(i);
+            let normal_i = self.free_slip_normal(boundary, i);
             for nb in self.neighbours.neighbours_where(i, self.positions, re, unknown) {
-                let mut du = velocity[nb.j] - velocity[i];
-                if let Some(n) = normal_i.or_else(|| free_slip_normal(nb.j)) {
-                    du = du.dot(n) * n;
-                }
-                sum += du.dot(nb.displacement) * weight(nb.distance, re) / (nb.distance * nb.distance);
+                sum += self.divergence_term(velocity, boundary, i, normal_i, &nb, weight(nb.distance, re));
             }
             *d = c * sum;
         });
+    }
+
+    /// The normal of a free-slip wall particle `k`, whose pairs count only the normal relative velocity.
+    #[inline]
+    fn free_slip_normal(&self, boundary: &Boundary<'_>, k: usize) -> Option<DVec2> {
+        (self.kinds[k] != ParticleKind::Fluid && boundary.model_of(k) == WallModel::FreeSlip)
+            .then(|| boundary.normal[k])
+    }
+
+    /// One pair's term of [`Operators::divergence`] (before the coefficient), with the pair's weight `w`
+    /// and `normal_i` = [`Operators::free_slip_normal`] of `i`.
+    #[inline]
+    fn divergence_term(
+        &self,
+        velocity: &[DVec2],
+        boundary: &Boundary<'_>,
+        i: usize,
+        normal_i: Option<DVec2>,
+        nb: &Neighbour,
+        w: f64,
+    ) -> f64 {
+        let mut du = velocity[nb.j] - velocity[i];
+        if let Some(n) = normal_i.or_else(|| self.free_slip_normal(boundary, nb.j)) {
+            du = du.dot(n) * n;
+        }
+        du.dot(nb.displacement) * w / (nb.distance * nb.distance)
     }
 
     /// [`Operators::number_density`] into `density` and [`Operators::divergence`] into `divergence` in
@@ -423,10 +441,6 @@ impl<'a> Operators<'a> {
             return;
         }
         let c = self.constants.gradient_coefficient();
-        let free_slip_normal = |k: usize| {
-            (self.kinds[k] != ParticleKind::Fluid && boundary.model_of(k) == WallModel::FreeSlip)
-                .then(|| boundary.normal[k])
-        };
         density.par_iter_mut().zip(divergence.par_iter_mut()).enumerate().for_each(|(i, (n, d))| {
             if !self.kinds[i].has_pressure() {
                 *n =
@@ -434,20 +448,15 @@ impl<'a> Operators<'a> {
                 *d = 0.0;
                 return;
             }
-            let normal_i = free_slip_normal(i);
+            let normal_i = self.free_slip_normal(boundary, i);
             // `sum` of the number density starts from -0.0 as `Iterator::sum` of f64 does.
             let (mut weights, mut sum) = (-0.0, 0.0);
             for nb in self.neighbours.neighbours(i, self.positions, re) {
                 let w = weight(nb.distance, re);
                 weights += w;
-                if !self.kinds[nb.j].has_pressure() {
-                    continue;
+                if self.kinds[nb.j].has_pressure() {
+                    sum += self.divergence_term(velocity, boundary, i, normal_i, &nb, w);
                 }
-                let mut du = velocity[nb.j] - velocity[i];
-                if let Some(n) = normal_i.or_else(|| free_slip_normal(nb.j)) {
-                    du = du.dot(n) * n;
-                }
-                sum += du.dot(nb.displacement) * w / (nb.distance * nb.distance);
             }
             *n = weights;
             *d = c * sum;

@@ -52,17 +52,27 @@ pub(crate) fn spmv_u32_split(a: &CsMat<f64>, columns: &[u32], x: &[f64], y: &mut
 /// chains of additions instead of one, which is what bounds a row sum of some 30 entries.
 #[inline]
 pub(crate) fn split_dot<T: Copy + Into<f64>>(columns: &[u32], values: &[T], x: &[f64]) -> f64 {
+    split_dot_by(columns, values, |c| x[c])
+}
+
+/// [`split_dot`] with `x(column)` computed by `x` (a slice at an offset, a difference of two vectors).
+#[inline]
+pub(crate) fn split_dot_by<T: Copy + Into<f64>>(
+    columns: &[u32],
+    values: &[T],
+    x: impl Fn(usize) -> f64,
+) -> f64 {
     let mut s = [0.0f64; 4];
     let (c4, c_rest) = columns.split_at(columns.len() & !3);
     let (v4, v_rest) = values.split_at(c4.len());
     for (c, v) in c4.chunks_exact(4).zip(v4.chunks_exact(4)) {
-        s[0] += v[0].into() * x[c[0] as usize];
-        s[1] += v[1].into() * x[c[1] as usize];
-        s[2] += v[2].into() * x[c[2] as usize];
-        s[3] += v[3].into() * x[c[3] as usize];
+        s[0] += v[0].into() * x(c[0] as usize);
+        s[1] += v[1].into() * x(c[1] as usize);
+        s[2] += v[2].into() * x(c[2] as usize);
+        s[3] += v[3].into() * x(c[3] as usize);
     }
     for (k, (&c, &v)) in c_rest.iter().zip(v_rest).enumerate() {
-        s[k] += v.into() * x[c as usize];
+        s[k] += v.into() * x(c as usize);
     }
     (s[0] + s[1]) + (s[2] + s[3])
 }

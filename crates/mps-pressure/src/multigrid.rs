@@ -8,7 +8,7 @@
 //! and the noisy density source changes the solution completely every step, so a warm start does not
 //! help. A multigrid cycle removes the smooth error components that CG struggles with.
 
-use crate::linalg::split_dot;
+use crate::linalg::{split_dot, split_dot_by};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
@@ -907,21 +907,10 @@ fn block_sweep<T: Value>(
 /// `sum_k values[k] x(columns[k])`, in one running sum or in [`split_dot`]'s four.
 #[inline]
 fn row_dot<T: Value>(columns: &[u32], values: &[T], split: bool, x: impl Fn(usize) -> f64) -> f64 {
-    if !split {
-        return columns.iter().zip(values).fold(0.0, |s, (&c, &v)| s + v.into() * x(c as usize));
+    if split {
+        return split_dot_by(columns, values, x);
     }
-    let mut s = [0.0f64; 4];
-    let (c4, c_rest) = columns.split_at(columns.len() & !3);
-    let (v4, v_rest) = values.split_at(c4.len());
-    for (c, v) in c4.chunks_exact(4).zip(v4.chunks_exact(4)) {
-        for k in 0..4 {
-            s[k] += v[k].into() * x(c[k] as usize);
-        }
-    }
-    for (k, (&c, &v)) in c_rest.iter().zip(v_rest).enumerate() {
-        s[k] += v.into() * x(c as usize);
-    }
-    (s[0] + s[1]) + (s[2] + s[3])
+    columns.iter().zip(values).fold(0.0, |s, (&c, &v)| s + v.into() * x(c as usize))
 }
 
 /// The residual `r = b - A x` of a level read from its block split with its values `data` (the matrix the
