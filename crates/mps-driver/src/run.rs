@@ -283,6 +283,13 @@ pub fn resume(dir: &Path, end: Option<f64>, options: &RunOptions) -> anyhow::Res
     if let Some(states) = checkpoint.bodies {
         prepared.simulation.restore_motion_states(states).with_context(refused)?;
     }
+    if let Some(state) = checkpoint.preconditioner {
+        prepared
+            .simulation
+            .restore_preconditioner_state(state)
+            .context("checkpoint.json")
+            .with_context(refused)?;
+    }
     prepared.observer = checkpoint.observer;
     // Everything checked: from here on the folder changes.
     if end.is_some() {
@@ -483,6 +490,7 @@ impl Loop<'_> {
             fingerprint: Some(Fingerprint::of(self.scene)),
             conditioner: simulation.conditioner_state(),
             bodies: Some(simulation.motion_states()).filter(|s| !s.is_empty()),
+            preconditioner: simulation.preconditioner_state(),
         };
         c.write(self.out)
     }

@@ -73,7 +73,9 @@ mod multigrid;
 mod pcg;
 mod system;
 
-pub use multigrid::{Cycle, MultigridOptions, Precision, Refresh, Residual};
+pub use multigrid::{
+    CoarseLevel, Cycle, MultigridOptions, Precision, PreconditionerState, Refresh, Residual,
+};
 pub use pcg::{Preconditioner, SolveReport, SolveTimes, SolverSettings};
 pub use system::{PressureInputs, PressureSystem, SourceTerm};
 
@@ -99,6 +101,9 @@ pub enum PressureError {
         /// The value.
         value: f64,
     },
+    /// A stored multigrid hierarchy ([`PreconditionerState`], from a checkpoint) does not fit together.
+    #[error("the stored multigrid hierarchy is damaged ({0}): resume from an undamaged checkpoint")]
+    DamagedHierarchy(String),
 }
 
 #[cfg(test)]

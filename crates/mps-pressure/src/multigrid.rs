@@ -150,6 +150,97 @@ macro_rules! with_values {
     };
 }
 
+/// One coarse level of a [`PreconditionerState`]: the aggregation that made it from the level above and
+/// its Galerkin matrix, in compressed rows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CoarseLevel {
+    /// The row of this level that every row of the level above belongs to.
+    pub aggregate: Vec<u32>,
+    /// Row starts (`rows + 1` entries).
+    pub indptr: Vec<usize>,
+    /// Column of every entry, in increasing order within a row.
+    pub indices: Vec<u32>,
+    /// Value of every entry.
+    pub data: Vec<f64>,
+    /// Position of every row's diagonal entry.
+    pub diagonal: Vec<usize>,
+}
+
+/// The multigrid hierarchy that the solves between two rebuilds share
+/// ([`MultigridOptions::rebuild_every`] above 1), as a checkpoint stores it. A run resumed from a
+/// checkpoint installs it ([`crate::PressureSystem::restore_preconditioner_state`]) and preconditions its
+/// next solves exactly as the unbroken run did; without it the resumed run would aggregate afresh where
+/// the unbroken one adapted the kept hierarchy, and the two would part at rounding level. The finest
+/// level is not stored: it is the next step's matrix. What is derived from the stored levels (the block
+/// splits of the smoother, the coarsest level's factor) is recomputed by the same code from the same
+/// values, so it carries the same bits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PreconditionerState {
+    /// Solves that adapted the hierarchy since it was aggregated (0: the last solve aggregated it).
+    pub age: usize,
+    /// Rows of the finest level: the pressure unknowns of the matrix it was built for.
+    pub rows: usize,
+    /// Whether that matrix had the constant null space.
+    pub singular: bool,
+    /// Levels 1, 2, ... (an empty list: a hierarchy of the finest level alone).
+    pub levels: Vec<CoarseLevel>,
+}
+
+impl PreconditionerState {
+    /// Checks that the levels fit together (every aggregate names a row of the next level, every matrix
+    /// is a square CSR matrix with its diagonal where `diagonal` says and finite values), so that a
+    /// damaged checkpoint is refused with a message instead of failing inside a cycle.
+    pub fn check(&self) -> Result<(), String> {
+        let mut rows_above = self.rows;
+        for (k, level) in self.levels.iter().enumerate() {
+            let depth = k + 1;
+            let rows = level.indptr.len().checked_sub(1).ok_or(format!("level {depth}: no row starts"))?;
+            if level.aggregate.len() != rows_above {
+                return Err(format!(
+                    "level {depth}: {} aggregates for the {rows_above} rows of the level above",
+                    level.aggregate.len()
+                ));
+            }
+            if level.aggregate.iter().any(|&a| a as usize >= rows) {
+                return Err(format!("level {depth}: an aggregate beyond its {rows} rows"));
+            }
+            let nnz = level.indices.len();
+            if level.indptr[0] != 0
+                || level.indptr[rows] != nnz
+                || level.data.len() != nnz
+                || level.indptr.windows(2).any(|w| w[0] > w[1])
+            {
+                return Err(format!("level {depth}: the row starts do not match the {nnz} entries"));
+            }
+            if level.diagonal.len() != rows {
+                return Err(format!(
+                    "level {depth}: {} diagonal positions for {rows} rows",
+                    level.diagonal.len()
+                ));
+            }
+            for r in 0..rows {
+                let (start, end) = (level.indptr[r], level.indptr[r + 1]);
+                let d = level.diagonal[r];
+                let columns = &level.indices[start..end];
+                if !(start..end).contains(&d)
+                    || level.indices[d] as usize != r
+                    || columns.windows(2).any(|w| w[0] >= w[1])
+                    || columns.iter().any(|&c| c as usize >= rows)
+                {
+                    return Err(format!(
+                        "level {depth}: row {r} is not a row of a square matrix with its diagonal"
+                    ));
+                }
+            }
+            if level.data.iter().any(|v| !v.is_finite()) {
+                return Err(format!("level {depth}: a value is not finite"));
+            }
+            rows_above = rows;
+        }
+        Ok(())
+    }
+}
+
 /// A CSR matrix owned by a coarse level.
 #[derive(Default, Clone)]
 struct Csr {
@@ -313,6 +404,9 @@ pub(crate) struct Multigrid {
     options: MultigridOptions,
     /// Seconds spent below the finest level since [`Multigrid::take_coarse_seconds`].
     coarse_seconds: f64,
+    /// The coarse levels were installed from a [`PreconditionerState`]: their block splits and the
+    /// coarsest factor are still to be derived, which the next refresh does.
+    installed: bool,
 }
 
 /// Buffers of the setup, reused from step to step.
@@ -453,9 +547,15 @@ impl Multigrid {
         self.level0_diagonal.clear();
         self.level0_diagonal.extend_from_slice(diagonal);
         if refresh == Refresh::Nothing && self.levels.len() > 1 {
-            self.finish(a, indices, 0..1);
+            if std::mem::take(&mut self.installed) {
+                self.finish(a, indices, 0..self.levels.len());
+                self.factor_coarsest(a, indices);
+            } else {
+                self.finish(a, indices, 0..1);
+            }
             return;
         }
+        self.installed = false;
         let indptr = a.indptr();
         let indptr = indptr.raw_storage();
         for depth in 0..self.levels.len() - 1 {
@@ -473,6 +573,43 @@ impl Multigrid {
         }
         self.finish(a, indices, 0..self.levels.len());
         self.factor_coarsest(a, indices);
+    }
+
+    /// The coarse levels and aggregates, for a checkpoint (`age` is the caller's count).
+    pub(crate) fn state(&self, age: usize) -> PreconditionerState {
+        let levels = (1..self.levels.len())
+            .map(|k| {
+                let m = &self.levels[k].matrix;
+                CoarseLevel {
+                    aggregate: self.levels[k - 1].aggregate.clone(),
+                    indptr: m.indptr.clone(),
+                    indices: m.indices.clone(),
+                    data: m.data.clone(),
+                    diagonal: m.diagonal.clone(),
+                }
+            })
+            .collect();
+        PreconditionerState { age, rows: self.levels[0].x.len(), singular: self.singular, levels }
+    }
+
+    /// Installs a checkpoint's hierarchy ([`PreconditionerState::check`]ed by the caller) for the next
+    /// [`Multigrid::refresh`], which derives the rest.
+    pub(crate) fn install(&mut self, state: PreconditionerState) {
+        let depth = state.levels.len() + 1;
+        self.levels.resize_with(depth, Level::default);
+        self.levels.truncate(depth);
+        self.levels[0].x.resize(state.rows, 0.0);
+        for (k, level) in state.levels.into_iter().enumerate() {
+            self.levels[k].aggregate = level.aggregate;
+            self.levels[k + 1].matrix = Csr {
+                indptr: level.indptr,
+                indices: level.indices,
+                data: level.data,
+                diagonal: level.diagonal,
+            };
+        }
+        self.singular = state.singular;
+        self.installed = true;
     }
 
     fn factor_coarsest(&mut self, a: &CsMat<f64>, indices: &[u32]) {

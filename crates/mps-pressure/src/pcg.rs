@@ -2,7 +2,7 @@
 
 use crate::PressureError;
 use crate::linalg::{columns_u32, dot, project_out_mean, spmv_u32, spmv_u32_split};
-use crate::multigrid::MultigridOptions;
+use crate::multigrid::{MultigridOptions, PreconditionerState};
 use serde::{Deserialize, Serialize};
 use sprs::CsMat;
 use std::time::Instant;
@@ -133,6 +133,20 @@ impl Pcg {
     /// Forces the next multigrid solve to aggregate afresh (the unknowns were renumbered).
     pub(crate) fn invalidate_preconditioner(&mut self) {
         self.hierarchy_age = None;
+    }
+
+    /// The multigrid hierarchy the next solve would adapt rather than rebuild (`None` when it rebuilds
+    /// anyway: every solve aggregates with `rebuild_every` 1, or none is kept).
+    pub(crate) fn preconditioner_state(&self, settings: &SolverSettings) -> Option<PreconditionerState> {
+        let age = self.hierarchy_age?;
+        (settings.preconditioner == Preconditioner::Multigrid && settings.multigrid.rebuild_every > 1)
+            .then(|| self.multigrid.state(age))
+    }
+
+    /// Installs a checkpoint's hierarchy for the next solve to adapt.
+    pub(crate) fn restore_preconditioner_state(&mut self, state: PreconditionerState) {
+        self.hierarchy_age = Some(state.age);
+        self.multigrid.install(state);
     }
 
     fn setup_preconditioner(&mut self, a: &CsMat<f64>, settings: &SolverSettings) {

@@ -2,6 +2,7 @@
 
 use crate::PressureError;
 use crate::linalg::{project_out_mean, spmv};
+use crate::multigrid::PreconditionerState;
 use crate::pcg::{Pcg, Preconditioner, SolveReport, SolveTimes, SolverSettings};
 use mps_core::{ParticleKind, weight};
 use mps_operators::Operators;
@@ -363,6 +364,24 @@ impl PressureSystem {
     /// ([`crate::MultigridOptions::rebuild_every`]) cannot see from the matrix alone.
     pub fn invalidate_preconditioner(&mut self) {
         self.pcg.invalidate_preconditioner();
+    }
+
+    /// The multigrid hierarchy that the next solve would adapt instead of rebuilding
+    /// ([`crate::MultigridOptions::rebuild_every`] above 1), for a checkpoint; `None` when the next solve
+    /// rebuilds anyway (the default settings, or no hierarchy kept).
+    pub fn preconditioner_state(&self) -> Option<PreconditionerState> {
+        self.pcg.preconditioner_state(&self.settings)
+    }
+
+    /// Installs a checkpoint's hierarchy ([`PressureSystem::preconditioner_state`]), so that the next
+    /// solves adapt it as the run that wrote the checkpoint did. Refuses a state whose levels do not fit
+    /// together, naming the level; a state that does not fit the next matrix (another number of unknowns)
+    /// is dropped by that solve, which then aggregates afresh. Call it after any change of the settings,
+    /// which forgets a kept hierarchy.
+    pub fn restore_preconditioner_state(&mut self, state: PreconditionerState) -> Result<(), PressureError> {
+        state.check().map_err(PressureError::DamagedHierarchy)?;
+        self.pcg.restore_preconditioner_state(state);
+        Ok(())
     }
 
     /// Changes the preconditioner used by later solves.

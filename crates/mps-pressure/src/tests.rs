@@ -386,6 +386,80 @@ fn a_kept_hierarchy_solves_the_next_system_to_tolerance() {
     }
 }
 
+#[test]
+fn a_stored_hierarchy_preconditions_the_next_solves_as_the_kept_one() {
+    // A run resumed from a checkpoint installs the hierarchy the unbroken run kept (rebuild_every 4): the
+    // solves after the restore must be the unbroken run's to the bit, with both refreshes, on the serial
+    // (60 x 40) and the block-parallel (120 x 100, over 8,192 rows) smoother, after a JSON round trip as
+    // in checkpoint.json.
+    for (nx, ny) in [(60, 40), (120, 100)] {
+        let cases = [case(nx, ny, [true, false]), moved_case(nx, ny, [true, false], 0.01)];
+        let later = moved_case(nx, ny, [true, false], 0.02);
+        let top = ny as f64 * 0.1 - 0.1;
+        let dirichlet: Vec<bool> = cases[0].positions.iter().map(|p| p.y > top).collect();
+        for refresh in [Refresh::Galerkin, Refresh::Nothing] {
+            let settings =
+                multigrid_settings(MultigridOptions { rebuild_every: 4, refresh, ..Default::default() });
+            let mut unbroken = PressureSystem::new(settings);
+            for c in &cases {
+                solve_in(&mut unbroken, c, &dirichlet, 0.0);
+            }
+            let state = unbroken.preconditioner_state().expect("a kept hierarchy");
+            assert_eq!(state.age, 1, "aggregated by the first solve, adapted by the second");
+            assert!(!state.levels.is_empty(), "{nx} x {ny}: coarse levels");
+            let json = serde_json::to_string(&state).unwrap();
+            let mut resumed = PressureSystem::new(settings);
+            resumed.restore_preconditioner_state(serde_json::from_str(&json).unwrap()).unwrap();
+            let (expected, expected_report) = solve_in(&mut unbroken, &later, &dirichlet, 0.0);
+            let (got, report) = solve_in(&mut resumed, &later, &dirichlet, 0.0);
+            assert!(
+                got == expected && report == expected_report,
+                "{refresh:?} {nx} x {ny}: not the unbroken bits"
+            );
+            if refresh == Refresh::Nothing {
+                // Without the state the resumed run aggregates afresh: other bits (else the test shows nothing).
+                let (fresh, _) = solve_in(&mut PressureSystem::new(settings), &later, &dirichlet, 0.0);
+                assert!(fresh != expected, "{nx} x {ny}: a fresh hierarchy gives the kept one's bits");
+            }
+            // The resumed system counts on from the stored age, as the unbroken one does.
+            assert_eq!(resumed.preconditioner_state().map(|s| s.age), Some(2));
+            assert_eq!(unbroken.preconditioner_state().map(|s| s.age), Some(2));
+        }
+    }
+    // The default settings rebuild every solve: nothing to store.
+    let c = case(30, 20, [true, false]);
+    let dirichlet = vec![false; c.positions.len()];
+    let mut system = PressureSystem::new(multigrid_settings(MultigridOptions::default()));
+    solve_in(&mut system, &c, &dirichlet, 0.0);
+    assert!(system.preconditioner_state().is_none());
+}
+
+#[test]
+fn a_damaged_stored_hierarchy_is_refused_by_level() {
+    let c = case(60, 40, [true, false]);
+    let dirichlet = vec![false; c.positions.len()];
+    let settings = multigrid_settings(MultigridOptions { rebuild_every: 4, ..Default::default() });
+    let mut system = PressureSystem::new(settings);
+    solve_in(&mut system, &c, &dirichlet, 0.0);
+    let state = system.preconditioner_state().unwrap();
+    let damage: [(&str, fn(&mut PreconditionerState)); 4] = [
+        ("aggregate", |s| s.levels[0].aggregate[0] = u32::MAX),
+        ("diagonal", |s| s.levels[0].diagonal[0] += 1),
+        ("value", |s| s.levels[0].data[0] = f64::NAN),
+        ("rows", |s| s.rows += 1),
+    ];
+    for (what, damage) in damage {
+        let mut bad = state.clone();
+        damage(&mut bad);
+        let error = PressureSystem::new(settings).restore_preconditioner_state(bad).unwrap_err();
+        assert!(
+            matches!(&error, PressureError::DamagedHierarchy(m) if m.contains("level 1")),
+            "{what}: {error}"
+        );
+    }
+    PressureSystem::new(settings).restore_preconditioner_state(state).unwrap();
+}
+
 /// The right-hand side of `c` assembled with `source` at step `dt`.
 fn rhs_with(c: &Case, source: SourceTerm, dt: f64) -> Vec<f64> {
     let ops = Operators::new(&c.positions, &c.kinds, &c.list, &c.constants);

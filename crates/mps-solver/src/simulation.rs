@@ -155,6 +155,21 @@ impl Simulation {
         }
     }
 
+    /// The multigrid hierarchy the next pressure solve would adapt rather than rebuild, for a checkpoint
+    /// (`None` with the default solver settings, which rebuild it every step).
+    pub fn preconditioner_state(&self) -> Option<mps_pressure::PreconditionerState> {
+        self.pressure.preconditioner_state()
+    }
+
+    /// Installs a checkpoint's multigrid hierarchy, so that a resumed run's solves are the unbroken run's
+    /// to the bit; refuses a damaged one.
+    pub fn restore_preconditioner_state(
+        &mut self,
+        state: mps_pressure::PreconditionerState,
+    ) -> Result<(), mps_pressure::PressureError> {
+        self.pressure.restore_preconditioner_state(state)
+    }
+
     /// The region forcing, if any.
     pub fn forcing(&self) -> Option<&RegionForcing> {
         self.forcing.as_ref()

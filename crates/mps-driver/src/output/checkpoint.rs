@@ -76,6 +76,12 @@ pub(crate) struct Checkpoint<P, O> {
     /// bodies and in checkpoints from before them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bodies: Option<Vec<mps_solver::ElasticState>>,
+    /// The multigrid hierarchy the next solve adapts (`pressure.solver.multigrid.rebuild_every` above 1),
+    /// so that the resumed run's solves are the unbroken run's. Absent with the default settings (rebuilt
+    /// every step) and in checkpoints from before it; a resume without it aggregates afresh, which changes
+    /// the results at rounding level only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preconditioner: Option<mps_pressure::PreconditionerState>,
 }
 
 impl<P: Serialize, O: Serialize> Checkpoint<P, O> {
@@ -306,6 +312,7 @@ mod tests {
             fingerprint: Some(old),
             conditioner: None,
             bodies: None,
+            preconditioner: None,
         };
         let built = checkpoint.particles.clone();
         let check = CheckpointCheck { scene: &scene, built: &built, force_scene: false };

@@ -576,6 +576,45 @@ mod tests {
         }
     }
 
+    /// A multigrid hierarchy kept across steps (`rebuild_every` 7, coarse levels kept) is in the
+    /// checkpoint: the run stopped at step 25 (three solves after the last aggregation at step 22) and
+    /// resumed gives the unbroken run's `forces.csv` to the bit, and the same resume with the hierarchy
+    /// taken out of checkpoint.json does not (it aggregates afresh), which shows that the stored hierarchy
+    /// is what carries the bits.
+    #[test]
+    fn a_kept_multigrid_hierarchy_resumes_bit_identically() {
+        let root = std::env::temp_dir().join(format!("mps-hierarchy-resume-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let scene = |end: f64| {
+            let mut s = tunnel("Fixed", end);
+            let m = &mut s.pressure.solver.multigrid;
+            (m.rebuild_every, m.refresh) = (7, mps_pressure::Refresh::Nothing);
+            s
+        };
+        let options = RunOptions::default();
+        let whole = root.join("whole");
+        run(&scene(0.2), &whole, &options).unwrap();
+        let (broken, stripped) = (root.join("broken"), root.join("stripped"));
+        run(&scene(0.1), &broken, &options).unwrap();
+        let read = |d: &std::path::Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+        let mut checkpoint: serde_json::Value =
+            serde_json::from_str(&read(&broken, "checkpoint.json")).unwrap();
+        assert_eq!(checkpoint["preconditioner"]["age"], 3, "the state written at step 25");
+        std::fs::create_dir_all(&stripped).unwrap();
+        for f in ["scene.ron", "forces.csv", "series.csv", "summary.json", "stream_profile.csv"] {
+            if broken.join(f).exists() {
+                std::fs::copy(broken.join(f), stripped.join(f)).unwrap();
+            }
+        }
+        checkpoint.as_object_mut().unwrap().remove("preconditioner");
+        std::fs::write(stripped.join("checkpoint.json"), checkpoint.to_string()).unwrap();
+        resume(&broken, Some(0.2), &options).unwrap();
+        resume(&stripped, Some(0.2), &options).unwrap();
+        assert_eq!(read(&whole, "forces.csv"), read(&broken, "forces.csv"), "forces.csv after the resume");
+        assert_ne!(read(&whole, "forces.csv"), read(&stripped, "forces.csv"), "without the stored hierarchy");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
     /// The elastic body's energy balance over a short run in the flow: the work of the fluid force on the
     /// body equals the change of its kinetic plus spring energy plus the damper's loss. The trapezoidal
     /// rule keeps this balance exactly in exact arithmetic (see `mps_solver::ElasticMount`), so what is
