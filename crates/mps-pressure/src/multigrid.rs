@@ -74,9 +74,9 @@ pub struct MultigridOptions {
     /// The hierarchy is aggregated afresh on one solve out of this many (1: every solve, the default);
     /// the solves in between adapt the previous one as [`MultigridOptions::refresh`] says. A change of the
     /// number of unknowns or of singularity, and a reordering of the particles
-    /// ([`crate::PressureSystem::invalidate_preconditioner`]), also rebuild it. With more than 1 a run
-    /// resumed from a checkpoint gives the same numbers only if the checkpoint's step is a rebuild step
-    /// (the resumed run starts with a fresh hierarchy). 0 is read as 1.
+    /// ([`crate::PressureSystem::invalidate_preconditioner`]), also rebuild it. With more than 1 the
+    /// checkpoint stores the kept hierarchy ([`PreconditionerState`]), so that a resumed run gives the
+    /// unbroken run's numbers. 0 is read as 1.
     pub rebuild_every: usize,
     /// What the solves between rebuilds keep. Default [`Refresh::Galerkin`].
     pub refresh: Refresh,
