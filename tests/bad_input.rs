@@ -336,6 +336,20 @@ fn damaged_or_edited_run_folders_refuse_the_resume_and_stay_as_they_were() {
             vec!["particles.velocity"],
         ),
         (
+            // A kept multigrid hierarchy whose aggregate names a row its coarse level does not have: it
+            // would index out of bounds in the first cycle.
+            "damaged hierarchy",
+            vec![],
+            Box::new(|d| {
+                checkpoint_edit(d, &|v| {
+                    v["preconditioner"] = serde_json::json!({"age": 0, "rows": 3, "singular": false, "levels": [
+                        {"aggregate": [0, 0, 7], "indptr": [0, 1], "indices": [0], "data": [1.0], "diagonal": [0]}
+                    ]});
+                })
+            }),
+            vec!["multigrid hierarchy", "level 1", "aggregate"],
+        ),
+        (
             "truncated checkpoint",
             vec![],
             Box::new(|d| edit(d, "checkpoint.json", &|t| t[..t.len() / 2].to_string())),
