@@ -39,3 +39,32 @@ for ref, keep, name in pairs:
     d = [100 * (b[i] / a[i] - 1) for i in range(5)]
     print(f"| | kept 4 steps | {b[0]:.4f} ({d[0]:+.1f} %) | {b[1]:.3f} ({d[1]:+.1f} %) | {b[2]:.3f} ({d[2]:+.1f} %) | "
           f"{b[3]:.3f} ({d[3]:+.1f} %) | {b[4]:.2f} ({d[4]:+.1f} %) | {b[7]}, {b[8]} |")
+
+# The default cylinder's realisations: session 18's five rebuilt-every-step runs at 1e-8 that differ only
+# in rounding (the spread) and its 1e-6 run, against the kept-hierarchy runs of keep.sh and keep2.sh.
+import statistics
+
+s18 = os.path.join(here, "..", "session18", "c10")
+rebuilt = ["c10_ref", "c10_split", "c10_fromsweep", "c10_single", "c10_fast", "c10_tol1e-6"]
+kept = ["c10_keep4", "c10_keep3_Nothing", "c10_keep5_Nothing", "c10_keep8_Nothing", "c10_keep4_Galerkin"]
+runs = [(n, row(os.path.join(s18, n))) for n in rebuilt]
+runs += [(n, row(os.path.join(sys.argv[1], n))) for n in kept
+         if os.path.exists(os.path.join(sys.argv[1], n, "summary.json"))
+         and json.load(open(os.path.join(sys.argv[1], n, "summary.json")))["status"] == "ok"]
+print()
+print("| run (paper tunnel, D/dp 10, Re 100, 25 s) | St | Cd | momentum Cd | Cl rms | PCG iterations a step |")
+print("|---|---:|---:|---:|---:|---:|")
+for n, r in runs:
+    print(f"| {n} | {r[0]:.4f} | {r[1]:.3f} | {r[2]:.3f} | {r[3]:.3f} | {r[4]:.2f} |")
+ensemble = [r for n, r in runs[:5]]
+family = [r for n, r in runs[6:]]
+print()
+for k, name in [(0, "St"), (1, "Cd"), (2, "momentum Cd"), (3, "Cl rms")]:
+    values = [r[k] for r in ensemble]
+    mean, sd = statistics.mean(values), statistics.stdev(values)
+    if family:
+        f = statistics.mean(r[k] for r in family)
+        spread = ", ".join(f"{100 * (r[k] / mean - 1):+.1f}" for r in family)
+        print(f"- {name}: rounding ensemble of 5: mean {mean:.4f}, sd {100 * sd / mean:.1f} %; the {len(family)} kept runs "
+              f"{spread} % (mean {100 * (f / mean - 1):+.1f} %, {(f - mean) / (sd / len(family) ** 0.5):+.1f} standard "
+              f"errors of a mean of {len(family)})")
