@@ -68,3 +68,14 @@ for k, name in [(0, "St"), (1, "Cd"), (2, "momentum Cd"), (3, "Cl rms")]:
         print(f"- {name}: rounding ensemble of 5: mean {mean:.4f}, sd {100 * sd / mean:.1f} %; the {len(family)} kept runs "
               f"{spread} % (mean {100 * (f / mean - 1):+.1f} %, {(f - mean) / (sd / len(family) ** 0.5):+.1f} standard "
               f"errors of a mean of {len(family)})")
+
+# Re 1e5 (paper tunnel, D/dp 10, 33 s): session 18's two rebuilt runs (1e-8, 1e-6), one more rebuilt 1e-6
+# realisation (split sums, keep3.sh) and the kept runs.
+print()
+print("| run (paper tunnel, D/dp 10, Re 1e5, 33 s) | St | Cd | momentum Cd | Cl rms | PCG iterations a step |")
+print("|---|---:|---:|---:|---:|---:|")
+for d in [os.path.join(here, "..", "session18", "extremes", "e5_ref"), os.path.join(here, "..", "session18", "extremes", "e5_tol")] + \
+        [os.path.join(sys.argv[1], n) for n in ["e5_split", "e5_keep4", "e5_keep3_Nothing"]]:
+    if os.path.exists(f"{d}/summary.json") and json.load(open(f"{d}/summary.json"))["status"] == "ok":
+        r = row(d)
+        print(f"| {os.path.basename(d)} | {r[0]:.4f} | {r[1]:.3f} | {r[2]:.3f} | {r[3]:.3f} | {r[4]:.2f} |")
