@@ -442,7 +442,8 @@ fn a_damaged_stored_hierarchy_is_refused_by_level() {
     let mut system = PressureSystem::new(settings);
     solve_in(&mut system, &c, &dirichlet, 0.0);
     let state = system.preconditioner_state().unwrap();
-    let damage: [(&str, fn(&mut PreconditionerState)); 4] = [
+    type Damage = fn(&mut PreconditionerState);
+    let damage: [(&str, Damage); 4] = [
         ("aggregate", |s| s.levels[0].aggregate[0] = u32::MAX),
         ("diagonal", |s| s.levels[0].diagonal[0] += 1),
         ("value", |s| s.levels[0].data[0] = f64::NAN),
