@@ -150,20 +150,14 @@ macro_rules! with_values {
     };
 }
 
-/// One coarse level of a [`PreconditionerState`]: the aggregation that made it from the level above and
-/// its Galerkin matrix, in compressed rows.
+/// One coarse level of a [`PreconditionerState`]: the aggregation that made it from the level above
+/// (`aggregate`: the row of this level every row of the level above belongs to) and its Galerkin matrix,
+/// in compressed rows (`indptr`, `indices`, `data`, `diagonal`, stored beside it in the checkpoint).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CoarseLevel {
-    /// The row of this level that every row of the level above belongs to.
-    pub aggregate: Vec<u32>,
-    /// Row starts (`rows + 1` entries).
-    pub indptr: Vec<usize>,
-    /// Column of every entry, in increasing order within a row.
-    pub indices: Vec<u32>,
-    /// Value of every entry.
-    pub data: Vec<f64>,
-    /// Position of every row's diagonal entry.
-    pub diagonal: Vec<usize>,
+    pub(crate) aggregate: Vec<u32>,
+    #[serde(flatten)]
+    pub(crate) matrix: Csr,
 }
 
 /// The multigrid hierarchy that the solves between two rebuilds share
@@ -193,8 +187,8 @@ impl PreconditionerState {
     pub fn check(&self) -> Result<(), String> {
         let mut rows_above = self.rows;
         for (k, level) in self.levels.iter().enumerate() {
-            let depth = k + 1;
-            let rows = level.indptr.len().checked_sub(1).ok_or(format!("level {depth}: no row starts"))?;
+            let (depth, m) = (k + 1, &level.matrix);
+            let rows = m.indptr.len().checked_sub(1).ok_or(format!("level {depth}: no row starts"))?;
             if level.aggregate.len() != rows_above {
                 return Err(format!(
                     "level {depth}: {} aggregates for the {rows_above} rows of the level above",
@@ -204,26 +198,26 @@ impl PreconditionerState {
             if level.aggregate.iter().any(|&a| a as usize >= rows) {
                 return Err(format!("level {depth}: an aggregate beyond its {rows} rows"));
             }
-            let nnz = level.indices.len();
-            if level.indptr[0] != 0
-                || level.indptr[rows] != nnz
-                || level.data.len() != nnz
-                || level.indptr.windows(2).any(|w| w[0] > w[1])
+            let nnz = m.indices.len();
+            if m.indptr[0] != 0
+                || m.indptr[rows] != nnz
+                || m.data.len() != nnz
+                || m.indptr.windows(2).any(|w| w[0] > w[1])
             {
                 return Err(format!("level {depth}: the row starts do not match the {nnz} entries"));
             }
-            if level.diagonal.len() != rows {
+            if m.diagonal.len() != rows {
                 return Err(format!(
                     "level {depth}: {} diagonal positions for {rows} rows",
-                    level.diagonal.len()
+                    m.diagonal.len()
                 ));
             }
             for r in 0..rows {
-                let (start, end) = (level.indptr[r], level.indptr[r + 1]);
-                let d = level.diagonal[r];
-                let columns = &level.indices[start..end];
+                let (start, end) = (m.indptr[r], m.indptr[r + 1]);
+                let d = m.diagonal[r];
+                let columns = &m.indices[start..end];
                 if !(start..end).contains(&d)
-                    || level.indices[d] as usize != r
+                    || m.indices[d] as usize != r
                     || columns.windows(2).any(|w| w[0] >= w[1])
                     || columns.iter().any(|&c| c as usize >= rows)
                 {
@@ -232,7 +226,7 @@ impl PreconditionerState {
                     ));
                 }
             }
-            if level.data.iter().any(|v| !v.is_finite()) {
+            if m.data.iter().any(|v| !v.is_finite()) {
                 return Err(format!("level {depth}: a value is not finite"));
             }
             rows_above = rows;
@@ -242,12 +236,12 @@ impl PreconditionerState {
 }
 
 /// A CSR matrix owned by a coarse level.
-#[derive(Default, Clone)]
-struct Csr {
-    indptr: Vec<usize>,
-    indices: Vec<u32>,
-    data: Vec<f64>,
-    diagonal: Vec<usize>,
+#[derive(Default, Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Csr {
+    pub(crate) indptr: Vec<usize>,
+    pub(crate) indices: Vec<u32>,
+    pub(crate) data: Vec<f64>,
+    pub(crate) diagonal: Vec<usize>,
 }
 
 impl Csr {
@@ -444,6 +438,8 @@ impl Multigrid {
     /// space.
     pub(crate) fn setup(&mut self, a: &CsMat<f64>, indices: &[u32], diagonal: &[usize], singular: bool) {
         self.singular = singular;
+        // A fresh hierarchy derives everything itself.
+        self.installed = false;
         self.level0_diagonal.clear();
         self.level0_diagonal.extend_from_slice(diagonal);
         let indptr = a.indptr();
@@ -578,15 +574,9 @@ impl Multigrid {
     /// The coarse levels and aggregates, for a checkpoint (`age` is the caller's count).
     pub(crate) fn state(&self, age: usize) -> PreconditionerState {
         let levels = (1..self.levels.len())
-            .map(|k| {
-                let m = &self.levels[k].matrix;
-                CoarseLevel {
-                    aggregate: self.levels[k - 1].aggregate.clone(),
-                    indptr: m.indptr.clone(),
-                    indices: m.indices.clone(),
-                    data: m.data.clone(),
-                    diagonal: m.diagonal.clone(),
-                }
+            .map(|k| CoarseLevel {
+                aggregate: self.levels[k - 1].aggregate.clone(),
+                matrix: self.levels[k].matrix.clone(),
             })
             .collect();
         PreconditionerState { age, rows: self.levels[0].x.len(), singular: self.singular, levels }
@@ -601,12 +591,7 @@ impl Multigrid {
         self.levels[0].x.resize(state.rows, 0.0);
         for (k, level) in state.levels.into_iter().enumerate() {
             self.levels[k].aggregate = level.aggregate;
-            self.levels[k + 1].matrix = Csr {
-                indptr: level.indptr,
-                indices: level.indices,
-                data: level.data,
-                diagonal: level.diagonal,
-            };
+            self.levels[k + 1].matrix = level.matrix;
         }
         self.singular = state.singular;
         self.installed = true;

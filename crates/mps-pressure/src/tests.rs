@@ -445,8 +445,8 @@ fn a_damaged_stored_hierarchy_is_refused_by_level() {
     type Damage = fn(&mut PreconditionerState);
     let damage: [(&str, Damage); 4] = [
         ("aggregate", |s| s.levels[0].aggregate[0] = u32::MAX),
-        ("diagonal", |s| s.levels[0].diagonal[0] += 1),
-        ("value", |s| s.levels[0].data[0] = f64::NAN),
+        ("diagonal", |s| s.levels[0].matrix.diagonal[0] += 1),
+        ("value", |s| s.levels[0].matrix.data[0] = f64::NAN),
         ("rows", |s| s.rows += 1),
     ];
     for (what, damage) in damage {
