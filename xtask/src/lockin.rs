@@ -58,6 +58,9 @@ pub(crate) struct LockinArgs {
     /// Reference lock-in boundaries (default docs/data/lockin_reference.csv, if it exists).
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// The base scene: a tunnel scene whose first body the study moves (default cases/oscillating.ron).
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
     /// Extra scene overrides for every case, as for `mps-driver run --set PATH=VALUE` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -93,7 +96,8 @@ pub(crate) fn lockin(args: LockinArgs) -> Result<()> {
     );
     let end = args.end.unwrap_or(if args.quick { 1.5 } else { 30.0 });
     let out = runner::results_folder(args.out.as_deref(), &format!("results/lockin/d{resolution}"))?;
-    let study = MotionStudy::new("cases/oscillating.ron", &out, resolution, end, &args.set)?;
+    let study =
+        MotionStudy::new(args.scene.as_deref(), "cases/oscillating.ron", &out, resolution, end, &args.set)?;
     let (phase, start, ramp) = match study.base_motion()? {
         BodyMotionSpec::Harmonic { phase, start, ramp, .. } => (*phase, *start, *ramp),
         _ => (0.0, 3.0, 2.0),

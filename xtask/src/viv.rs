@@ -50,6 +50,11 @@ pub(crate) struct VivArgs {
     /// Reference points (default docs/data/viv_reference.csv, if it exists).
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// The base scene: a tunnel scene whose first body is the one the study mounts (default
+    /// cases/viv.ron, the paper tunnel; cases/viv_open.ron is the low-blockage tunnel with the default
+    /// wall scheme, Shiels et al.'s mass ratio).
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
     /// Extra scene overrides for every case, as for `mps-driver run --set PATH=VALUE` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
@@ -80,16 +85,17 @@ pub(crate) struct MotionStudy<'a> {
 }
 
 impl<'a> MotionStudy<'a> {
-    /// The study on the scene `scene` (relative to the workspace), written into `out`, every case at
-    /// D/dp `resolution` for `end` seconds with the extra overrides `set`.
+    /// The study on the scene `scene` (a path as given, or `default` relative to the workspace), written
+    /// into `out`, every case at D/dp `resolution` for `end` seconds with the extra overrides `set`.
     pub(crate) fn new(
-        scene: &str,
+        scene: Option<&Path>,
+        default: &str,
         out: &'a Path,
         resolution: f64,
         end: f64,
         set: &'a [String],
     ) -> Result<Self> {
-        let base_path = crate::workspace_root().join(scene);
+        let base_path = scene.map_or_else(|| crate::workspace_root().join(default), Path::to_path_buf);
         let base = mps_driver::Scene::load(&base_path)
             .with_context(|| format!("reading {}", base_path.display()))?;
         Ok(Self { base, base_path, out, resolution, end, set })
@@ -165,7 +171,7 @@ pub(crate) fn viv(args: VivArgs) -> Result<()> {
     };
     let end = args.end.unwrap_or(if args.quick { 2.0 } else { 40.0 });
     let out = runner::results_folder(args.out.as_deref(), &format!("results/viv/d{resolution}"))?;
-    let study = MotionStudy::new("cases/viv.ron", &out, resolution, end, &args.set)?;
+    let study = MotionStudy::new(args.scene.as_deref(), "cases/viv.ron", &out, resolution, end, &args.set)?;
     let mut cases = Vec::new();
     let mut runs = Vec::new();
     for &u in &reduced {

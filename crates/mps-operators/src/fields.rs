@@ -125,15 +125,28 @@ impl<'a> Operators<'a> {
     }
 
     /// Pressure of the dummy layers, extrapolated from the pressure unknowns (fluid and first wall layer)
-    /// around each within the gradient radius, with the hydrostatic part of the body acceleration `g`:
-    /// `P_d = sum_j (P_j + rho g . (r_d - r_j)) w_dj / sum_j w_dj` (a Shepard
-    /// average with the hydrostatic correction, so a wall at rest under gravity sees no spurious gradient). `out` gets this for dummies and `pressure` for every other
+    /// around each within the gradient radius, with the pressure gradient the wall's motion implies:
+    /// `P_d = sum_j (P_j + rho (g - a_d) . (r_d - r_j)) w_dj / sum_j w_dj`, `g` the body acceleration and
+    /// `a_d = wall_acceleration(d)` the acceleration of the dummy's own wall (zero for walls at rest). A
+    /// Shepard average with the momentum equation's normal gradient at a wall the fluid moves with,
+    /// `grad P = rho (g - a_wall)`, so a wall at rest under gravity, or a body accelerating through fluid
+    /// at rest, sees no spurious gradient. `out` gets this for dummies and `pressure` for every other
     /// particle. A dummy with no pressure unknown in reach gets 0; no fluid particle's gradient reaches it
     /// either (the neighbour relation is symmetric).
     ///
     /// Why: without it, a fluid particle that slips below the first wall layer only has pressure-carrying
-    /// neighbours above it, so the pressure gradient pushes it deeper into the wall.
-    pub fn dummy_pressure(&self, pressure: &[f64], density: f64, g: DVec2, out: &mut [f64]) {
+    /// neighbours above it, so the pressure gradient pushes it deeper into the wall. Why the wall's
+    /// acceleration: an oscillating or vibrating body at 3-6 m/s^2 makes `rho a` over the two dummy rows
+    /// a tenth of the dynamic pressure at D/dp 10, which the gradient would otherwise feel as a force
+    /// pulling the fluid off (or into) the accelerating side.
+    pub fn dummy_pressure(
+        &self,
+        pressure: &[f64],
+        density: f64,
+        g: DVec2,
+        wall_acceleration: impl Fn(usize) -> DVec2 + Sync,
+        out: &mut [f64],
+    ) {
         let re = self.constants.gradient_radius;
         out.par_iter_mut().enumerate().for_each(|(i, o)| {
             if self.kinds[i] != ParticleKind::Dummy {
@@ -142,10 +155,11 @@ impl<'a> Operators<'a> {
             }
             let (mut sum, mut weights) = (0.0, 0.0);
             let unknown = |j: usize| self.kinds[j].has_pressure();
+            let apparent = g - wall_acceleration(i);
             for nb in self.neighbours.neighbours_where(i, self.positions, re, unknown) {
                 let w = weight(nb.distance, re);
                 // nb.displacement = r_j - r_d.
-                sum += w * (pressure[nb.j] - density * g.dot(nb.displacement));
+                sum += w * (pressure[nb.j] - density * apparent.dot(nb.displacement));
                 weights += w;
             }
             *o = if weights > 0.0 { sum / weights } else { 0.0 };

@@ -36,6 +36,20 @@ pub struct Pose {
     pub velocity: DVec2,
     /// Angular velocity (rad/s, counter-clockwise).
     pub angular_velocity: f64,
+    /// Acceleration of the centre (m/s^2): what the dummy layers' pressure extrapolation needs
+    /// (`Operators::dummy_pressure`).
+    pub acceleration: DVec2,
+    /// Angular acceleration (rad/s^2).
+    pub angular_acceleration: f64,
+}
+
+impl Pose {
+    /// The acceleration of the body point at `arm` from the centre (turned with the body):
+    /// `a + alpha x arm - omega^2 arm`.
+    pub fn acceleration_at(&self, arm: DVec2) -> DVec2 {
+        self.acceleration + self.angular_acceleration * arm.perp()
+            - self.angular_velocity * self.angular_velocity * arm
+    }
 }
 
 /// One point of a [`RigidMotion::Table`]: the pose at time `t`, between points linearly interpolated.
@@ -112,6 +126,14 @@ pub struct ElasticState {
 }
 
 impl ElasticMount {
+    /// The acceleration the mount's equation gives in `state` under its latched force: `(F - c v - k d) /
+    /// m` on each free axis.
+    pub fn acceleration(&self, state: &ElasticState) -> DVec2 {
+        let axes = self.freedom.axes();
+        let a = (state.force - self.damping * state.velocity - self.stiffness * state.displacement) / self.mass;
+        DVec2::new(if axes[0] { a.x } else { 0.0 }, if axes[1] { a.y } else { 0.0 })
+    }
+
     /// Kinetic plus spring energy of `state` (J/m).
     pub fn energy(&self, state: &ElasticState) -> f64 {
         0.5 * self.mass * state.velocity.length_squared()
@@ -153,7 +175,8 @@ pub enum RigidMotion {
     #[default]
     Fixed,
     /// `d(t) = A r(tau) sin(2 pi f tau + phase) direction` with `tau = t - start` (nothing before `start`)
-    /// and the amplitude ramp `r = min(1, tau / ramp)` (1 for `ramp = 0`), velocity its exact derivative.
+    /// and the amplitude ramp `r = min(1, tau / ramp)` (1 for `ramp = 0`), velocity and acceleration its
+    /// exact derivatives (the ramp's kinks left out of the acceleration).
     Harmonic {
         /// Amplitude `A` (m).
         amplitude: f64,
@@ -173,8 +196,9 @@ pub enum RigidMotion {
         /// Angular velocity (rad/s, counter-clockwise).
         rate: f64,
     },
-    /// A time table, linearly interpolated (the velocity is the slope of the segment); before the first
-    /// point the body holds the first pose, after the last the last, at rest. Times strictly increasing.
+    /// A time table, linearly interpolated (the velocity is the slope of the segment, the acceleration zero
+    /// between points); before the first point the body holds the first pose, after the last the last, at
+    /// rest. Times strictly increasing.
     Table(Vec<TablePoint>),
     /// An elastically mounted body driven by the fluid force.
     Elastic(ElasticMount),
@@ -196,6 +220,7 @@ impl RigidMotion {
                 Pose {
                     displacement: amplitude * r * s * *direction,
                     velocity: amplitude * (dr * s + r * w * c) * *direction,
+                    acceleration: amplitude * w * (2.0 * dr * c - r * w * s) * *direction,
                     ..Pose::default()
                 }
             }
@@ -226,6 +251,7 @@ fn table_pose(points: &[TablePoint], t: f64) -> Pose {
         angle: a.angle + s * (b.angle - a.angle),
         velocity: (b.displacement - a.displacement) / span,
         angular_velocity: (b.angle - a.angle) / span,
+        ..Pose::default()
     }
 }
 
@@ -284,6 +310,20 @@ pub(crate) struct Motions {
 impl Motions {
     fn slot(&self, body: u32) -> Option<usize> {
         self.bodies.iter().position(|b| b.body == body)
+    }
+
+    /// The acceleration of the particle at storage index `i` as a point of its moving body, from the
+    /// current pose (zero for a particle of no moving body), over the particles' `body` and `id` columns.
+    pub(crate) fn wall_acceleration<'a>(
+        &'a self,
+        body: &'a [u32],
+        id: &'a [u32],
+    ) -> impl Fn(usize) -> DVec2 + Sync + 'a {
+        move |i| {
+            let Some(k) = self.slot(body[i]) else { return DVec2::ZERO };
+            let pose = self.poses[k];
+            pose.acceleration_at(DVec2::from_angle(pose.angle).rotate(self.offset[id[i] as usize]))
+        }
     }
 }
 
@@ -458,9 +498,12 @@ impl Simulation {
 /// The pose of body `b` with elastic state `s` at time `t`.
 fn pose_of(b: &BodyMotion, s: &ElasticState, t: f64) -> Pose {
     match b.motion {
-        RigidMotion::Elastic(_) => {
-            Pose { displacement: s.displacement, velocity: s.velocity, ..Pose::default() }
-        }
+        RigidMotion::Elastic(mount) => Pose {
+            displacement: s.displacement,
+            velocity: s.velocity,
+            acceleration: mount.acceleration(s),
+            ..Pose::default()
+        },
         _ => b.motion.pose_at(t),
     }
 }
@@ -530,6 +573,9 @@ mod tests {
                 let fd =
                     (motion.pose_at(t + e).displacement - motion.pose_at(t - e).displacement) / (2.0 * e);
                 assert!((fd - motion.pose_at(t).velocity).length() < 1e-8, "{motion:?} at {t}");
+                // The same for the acceleration from the velocity (e^2 w^4 A / 6 and eps w A / e).
+                let fd = (motion.pose_at(t + e).velocity - motion.pose_at(t - e).velocity) / (2.0 * e);
+                assert!((fd - motion.pose_at(t).acceleration).length() < 1e-8, "{motion:?} at {t}");
             }
         }
         let table = RigidMotion::Table(vec![
@@ -542,5 +588,22 @@ mod tests {
         assert_eq!(table.pose_at(3.0).velocity, DVec2::ZERO);
         let r = RigidMotion::Rotation { rate: 0.5 }.pose_at(2.0);
         assert_eq!((r.angle, r.angular_velocity), (1.0, 0.5));
+        // A point 2 m from the centre of a steady turn accelerates towards it at omega^2 r = 0.5 m/s^2.
+        assert_eq!(r.acceleration_at(DVec2::new(2.0, 0.0)), DVec2::new(-0.5, 0.0));
+    }
+
+    #[test]
+    fn the_mount_acceleration_is_its_equation_of_motion() {
+        let mount = ElasticMount { mass: 2.0, stiffness: 8.0, damping: 0.5, freedom: Freedom::Transverse };
+        let state = ElasticState {
+            displacement: DVec2::new(0.0, 0.1),
+            velocity: DVec2::new(0.0, -0.4),
+            force: DVec2::new(3.0, 1.0),
+            ..ElasticState::default()
+        };
+        // (F - c v - k d) / m = (1 + 0.2 - 0.8) / 2 across; nothing along the fixed axis.
+        let a = mount.acceleration(&state);
+        assert_eq!(a.x, 0.0);
+        assert!((a.y - 0.2).abs() < 1e-15, "{a}");
     }
 }

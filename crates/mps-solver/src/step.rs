@@ -210,7 +210,8 @@ impl Simulation {
     /// the pressure gradient for the correction, all with one set of operators (the positions do not move
     /// in between). Charges assembly and solve to their timers.
     fn pressure(&mut self, timer: &mut PhaseTimer) -> Result<SolveReport, SimulationError> {
-        let Self { particles: p, parameters: prm, workspace: w, neighbours, constants, timings, .. } = self;
+        let Self { particles: p, parameters: prm, workspace: w, neighbours, constants, timings, motions, .. } =
+            self;
         let (step, time) = (self.step, self.time);
         let error = |source| SimulationError::Pressure { step, time, source };
         let ops = Operators::new(&p.position, &p.kind, neighbours, constants);
@@ -225,7 +226,8 @@ impl Simulation {
         }
         timer.lap(&mut timings.solve);
         let ops = ops.with_dummy_pressure(prm.pressure.dummy_pressure);
-        pressure_gradient(&ops, &mut p.pressure, w, prm);
+        let wall_acceleration = motions.wall_acceleration(&p.body, &p.id);
+        pressure_gradient(&ops, &mut p.pressure, wall_acceleration, w, prm);
         Ok(report)
     }
 
@@ -337,10 +339,18 @@ fn assemble_pressure(
 }
 
 /// The pressure gradient of the correction into the workspace: with `dummy_pressure` the dummies'
-/// extrapolated pressure is swapped into `pressure` first, and the minimum-pressure form needs `P_hat`.
-fn pressure_gradient(ops: &Operators<'_>, pressure: &mut Vec<f64>, w: &mut Workspace, prm: &StepParameters) {
+/// extrapolated pressure (with their walls' acceleration) is swapped into `pressure` first, and the
+/// minimum-pressure form needs `P_hat`.
+fn pressure_gradient(
+    ops: &Operators<'_>,
+    pressure: &mut Vec<f64>,
+    wall_acceleration: impl Fn(usize) -> DVec2 + Sync,
+    w: &mut Workspace,
+    prm: &StepParameters,
+) {
     if prm.pressure.dummy_pressure {
-        ops.dummy_pressure(pressure, prm.density, prm.body_acceleration, &mut w.dummy_pressure);
+        let g = prm.body_acceleration;
+        ops.dummy_pressure(pressure, prm.density, g, wall_acceleration, &mut w.dummy_pressure);
         std::mem::swap(pressure, &mut w.dummy_pressure);
     }
     let (form, corrected) = (prm.pressure.gradient, prm.pressure.corrected_gradient);

@@ -306,7 +306,7 @@ fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall(
 
     let ops = l.ops().with_dummy_pressure(true);
     let mut extrapolated = vec![0.0; solved.len()];
-    ops.dummy_pressure(&solved, density, g, &mut extrapolated);
+    ops.dummy_pressure(&solved, density, g, |_| DVec2::ZERO, &mut extrapolated);
     for (i, (&p, &e)) in extrapolated.iter().zip(&exact).enumerate() {
         assert!((p - e).abs() < 1e-9 * e, "particle {i} ({:?}): {p} vs {e}", l.kinds[i]);
     }
@@ -316,6 +316,57 @@ fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall(
         let with = worst(&grad);
         assert!(with < 1e-6 * slope.length(), "{form:?}: error {with}");
     }
+}
+
+/// A wall accelerating at `a` through fluid that moves with it (no gravity): the momentum equation gives the
+/// pressure `P = P0 - rho a . r`, the field of gravity `-a` in the wall's frame. The dummies' pressure
+/// extrapolated with their wall's acceleration is that field to round-off, and the gradient at the first
+/// fluid rows is exact; extrapolated as for a wall at rest each dummy gets the mean of its neighbours'
+/// pressure instead (off by `rho |a|` times their mean distance, 1-2 spacings), and the first rows'
+/// gradient is 0.8 % off (the dummy pairs' share of the lattice sum; 0.5 % is the test's floor).
+#[test]
+fn dummies_of_an_accelerating_wall_carry_the_pressure_of_its_acceleration() {
+    let l0 = 0.1;
+    let mut l = lattice(24, 16, l0, [true, false]);
+    let row = |p: DVec2| (p.y / l0 - 0.5).round() as usize;
+    for (k, p) in l.kinds.iter_mut().zip(&l.positions) {
+        *k = match row(*p) {
+            0 | 1 => ParticleKind::Dummy,
+            2 => ParticleKind::Wall,
+            _ => ParticleKind::Fluid,
+        };
+    }
+    // A vibrating body's wall: 5.7 m/s^2 is A (2 pi f)^2 at A = 0.4 m, f = 0.6 Hz; normal to the wall, as
+    // the lattice is periodic along it (a linear field along it would jump at the seam).
+    let (density, a) = (1000.0, DVec2::new(0.0, 5.7));
+    let slope = -density * a;
+    let exact: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + 1e4).collect();
+    let solved: Vec<f64> =
+        exact.iter().zip(&l.kinds).map(|(&p, k)| if k.has_pressure() { p } else { 0.0 }).collect();
+    let first_rows: Vec<usize> =
+        (0..l.positions.len()).filter(|&i| matches!(row(l.positions[i]), 3 | 4)).collect();
+    let ops = l.ops().with_dummy_pressure(true);
+    let kinds = l.kinds.clone();
+    let moving = |i: usize| if kinds[i] == ParticleKind::Fluid { DVec2::ZERO } else { a };
+    let (mut min, mut grad) = (vec![0.0; solved.len()], vec![DVec2::ZERO; solved.len()]);
+    let mut worst = |p: &[f64]| {
+        ops.minimum_pressure(p, &mut min);
+        ops.pressure_gradient(p, &min, GradientForm::Difference, false, &mut grad);
+        first_rows.iter().map(|&i| (grad[i] - slope).length()).fold(0.0, f64::max)
+    };
+
+    let mut extrapolated = vec![0.0; solved.len()];
+    ops.dummy_pressure(&solved, density, DVec2::ZERO, moving, &mut extrapolated);
+    for (i, (&p, &e)) in extrapolated.iter().zip(&exact).enumerate() {
+        assert!((p - e).abs() < 1e-9 * e.abs().max(1e4), "particle {i} ({:?}): {p} vs {e}", l.kinds[i]);
+    }
+    let with = worst(&extrapolated);
+    assert!(with < 1e-6 * slope.length(), "with the wall's acceleration: error {with}");
+
+    let mut at_rest = vec![0.0; solved.len()];
+    ops.dummy_pressure(&solved, density, DVec2::ZERO, |_| DVec2::ZERO, &mut at_rest);
+    let without = worst(&at_rest);
+    assert!(without > 0.005 * slope.length(), "as a wall at rest, error only {without}");
 }
 
 #[test]
