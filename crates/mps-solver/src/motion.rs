@@ -130,7 +130,8 @@ impl ElasticMount {
     /// m` on each free axis.
     pub fn acceleration(&self, state: &ElasticState) -> DVec2 {
         let axes = self.freedom.axes();
-        let a = (state.force - self.damping * state.velocity - self.stiffness * state.displacement) / self.mass;
+        let a =
+            (state.force - self.damping * state.velocity - self.stiffness * state.displacement) / self.mass;
         DVec2::new(if axes[0] { a.x } else { 0.0 }, if axes[1] { a.y } else { 0.0 })
     }
 

@@ -210,8 +210,9 @@ impl Simulation {
     /// the pressure gradient for the correction, all with one set of operators (the positions do not move
     /// in between). Charges assembly and solve to their timers.
     fn pressure(&mut self, timer: &mut PhaseTimer) -> Result<SolveReport, SimulationError> {
-        let Self { particles: p, parameters: prm, workspace: w, neighbours, constants, timings, motions, .. } =
-            self;
+        let Self {
+            particles: p, parameters: prm, workspace: w, neighbours, constants, timings, motions, ..
+        } = self;
         let (step, time) = (self.step, self.time);
         let error = |source| SimulationError::Pressure { step, time, source };
         let ops = Operators::new(&p.position, &p.kind, neighbours, constants);

@@ -481,14 +481,36 @@ mod tests {
     use mps_geometry::ids;
 
     /// An 8 m x 6 m periodic tunnel at D/dp = 10, Re = 100 (U = 3 m/s, nu = 0.03) with a circle of D = 1 at
-    /// (4, 3) moving as `motion` (RON).
+    /// (4, 3) moving as `motion` (RON), with the scene format's defaults (the seed paper's scheme).
     fn tunnel(motion: &str, end: f64) -> Scene {
+        tunnel_with(motion, end, Scheme::Paper)
+    }
+
+    /// The wall and pressure scheme of a test tunnel.
+    #[derive(Clone, Copy, Debug)]
+    enum Scheme {
+        /// The scene format's defaults: the seed paper's walls, the collision net.
+        Paper,
+        /// `cases/cylinder.ron`'s: mirrored no-slip wall, dummy pressure, corrected gradient, mixed
+        /// source, no collision net.
+        Tunnel,
+    }
+
+    fn tunnel_with(motion: &str, end: f64, scheme: Scheme) -> Scene {
+        let (wall, rest) = match scheme {
+            Scheme::Paper => ("", ""),
+            Scheme::Tunnel => (
+                "body_wall: NoSlipMirror(beta_max: 6.0),",
+                ", pressure: (source: Mixed(relaxation: 0.05), dummy_pressure: true, corrected_gradient: true,
+                   solver: (tolerance: 1e-6)), collision: None",
+            ),
+        };
         let text = format!(
             "Scene(name: \"moving\", spacing: 0.1, viscosity: 0.03, time: (dt: 0.004, end: {end}),
              output: (recording: false, checkpoint_every: 25),
              setup: Cylinder((tunnel: Custom(length: 8.0, height: 6.0, center: (4.0, 3.0)),
-               recirculation: (conditioner: (start: 0.5, end: 2.0, intensity: 10.0)),
-               bodies: [(name: \"c\", shape: Circle(diameter: 1.0), center: (4.0, 3.0), motion: {motion})])))"
+               recirculation: (conditioner: (start: 0.5, end: 2.0, intensity: 10.0)), {wall}
+               bodies: [(name: \"c\", shape: Circle(diameter: 1.0), center: (4.0, 3.0), motion: {motion})])){rest})"
         );
         Scene::from_ron(&text, "moving.ron").unwrap()
     }
@@ -505,10 +527,19 @@ mod tests {
     /// The issue's "done when": a body forced through a full transverse cycle of A = 0.25 D at 2.5 Hz (the
     /// wall speed peaks at 3.9 m/s, above the stream's 3 m/s: the hardest case for the fluid next to it)
     /// keeps every particle of every kind, and no fluid particle is ever inside its wall layer. The wall
-    /// particles sit where the pose puts them, at the pose's velocity.
+    /// particles sit where the pose puts them, at the pose's velocity. With the seed paper's scheme (its
+    /// collision net) and with the tunnel cases' scheme, which has no net: there the dummies' pressure
+    /// alone keeps the fluid out, at wall accelerations up to 62 m/s^2 (it does so with or without the
+    /// wall's acceleration in their extrapolation; measured when that term came in).
     #[test]
     fn an_oscillating_circle_keeps_its_particles_and_never_lets_fluid_inside() {
-        let scene = tunnel("Harmonic(amplitude: 0.25, frequency: 2.5)", 0.4);
+        for scheme in [Scheme::Paper, Scheme::Tunnel] {
+            oscillate_and_count(scheme);
+        }
+    }
+
+    fn oscillate_and_count(scheme: Scheme) {
+        let scene = tunnel_with("Harmonic(amplitude: 0.25, frequency: 2.5)", 0.4, scheme);
         let mut p = prepare(&scene).unwrap();
         let count = |s: &mps_solver::Simulation, k: ParticleKind| {
             s.particles.kind.iter().filter(|&&x| x == k).count()
@@ -526,7 +557,11 @@ mod tests {
             assert!((pose.displacement.y - expected).abs() < 1e-12, "step {step}: {pose:?} at t = {t}");
             largest = largest.max(pose.displacement.y.abs());
             let center = DVec2::new(4.0, 3.0) + pose.displacement;
-            assert_eq!(fluid_inside(sim, center), 0, "fluid inside the body at step {step} (t = {t})");
+            assert_eq!(
+                fluid_inside(sim, center),
+                0,
+                "{scheme:?}: fluid inside the body at step {step} (t = {t})"
+            );
             let ps = &sim.particles;
             for i in (0..ps.len()).filter(|&i| ps.body[i] == ids::FIRST_BODY) {
                 assert_eq!(ps.velocity[i], pose.velocity, "wall particle {i} at step {step}");
