@@ -123,9 +123,14 @@ struct SweepArgs {
     /// Smoke preset: D/dp = 10, Re = 100 and 1000 only, 25 s simulated.
     #[arg(long)]
     quick: bool,
-    /// Tunnel geometry.
-    #[arg(long, value_enum, default_value = "paper")]
-    geometry: Geometry,
+    /// Tunnel geometry (default paper; with --scene the scene's own tunnel unless given).
+    #[arg(long, value_enum)]
+    geometry: Option<Geometry>,
+    /// The base scene (default: the built-in tunnel cylinder of `cases/cylinder.ron`): any tunnel scene,
+    /// e.g. cases/square_cylinder.ron; each case sets its viscosity from Re on its first body's reference
+    /// length (`mps-driver run --reynolds`), and the sweep's St and Cd are that body's.
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
     /// Resolution D/dp (default 20; 10 with --quick).
     #[arg(long)]
     resolution: Option<f64>,
@@ -227,7 +232,8 @@ fn sweep(args: SweepArgs) -> Result<()> {
         vec![50.0, 100.0, 200.0, 500.0, 1000.0, 5000.0, 10000.0, 50000.0, 100000.0]
     };
     let end = args.end.unwrap_or(if args.quick { 25.0 } else { 33.0 });
-    let geometry = args.geometry.scene_name();
+    let (geometry, base) = sweep_base(args.scene.as_deref(), args.geometry)?;
+    let geometry = geometry.as_str();
     let out = runner::results_folder(
         args.out.as_deref(),
         &format!("results/sweep/{}-d{}", geometry.to_lowercase(), resolution),
@@ -242,21 +248,25 @@ fn sweep(args: SweepArgs) -> Result<()> {
         .map(|case| RunCase {
             label: format!("Re {}", format_re(case.reynolds)),
             dir: case.dir.clone(),
-            args: [
-                "--reynolds".into(),
-                case.reynolds.to_string(),
-                "--resolution".into(),
-                resolution.to_string(),
-                "--set".into(),
-                format!("setup.tunnel={geometry}"),
-                "--set".into(),
-                format!("time.end={end}"),
-                "--set".into(),
-                format!("name=cylinder-re{}", format_re(case.reynolds)),
-            ]
-            .into_iter()
-            .chain(args.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]))
-            .collect(),
+            args: base
+                .scene
+                .iter()
+                .map(|p| p.display().to_string())
+                .chain([
+                    "--reynolds".into(),
+                    case.reynolds.to_string(),
+                    "--resolution".into(),
+                    resolution.to_string(),
+                ])
+                .chain(base.tunnel.iter().flat_map(|t| ["--set".to_string(), format!("setup.tunnel={t}")]))
+                .chain([
+                    "--set".into(),
+                    format!("time.end={end}"),
+                    "--set".into(),
+                    format!("name={}-re{}", base.name, format_re(case.reynolds)),
+                ])
+                .chain(args.set.iter().flat_map(|s| ["--set".to_string(), s.clone()]))
+                .collect(),
         })
         .collect();
     eprintln!("sweep: D/dp = {resolution}, {geometry} tunnel, {end} s each");
@@ -269,6 +279,41 @@ fn sweep(args: SweepArgs) -> Result<()> {
     launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "sweep", || {
         collect(&cases, &out, resolution, &sweep_name(geometry, resolution))
     })
+}
+
+/// What every case of a sweep starts from: the scene file (none: the driver's built-in tunnel cylinder), the
+/// tunnel it is set to (none: the scene's own), and the name the cases are called by.
+struct SweepBase {
+    scene: Option<PathBuf>,
+    tunnel: Option<&'static str>,
+    name: String,
+}
+
+/// The sweep's tunnel name (for folders and plots) and its base: `--geometry` or the paper tunnel without
+/// a scene; with `--scene FILE`, the scene's tunnel unless `--geometry` is given. A scene that is not a
+/// tunnel scene, or does not read, is refused here, before anything runs.
+fn sweep_base(scene: Option<&Path>, geometry: Option<Geometry>) -> Result<(String, SweepBase)> {
+    let Some(path) = scene else {
+        let g = geometry.unwrap_or(Geometry::Paper).scene_name();
+        return Ok((g.to_string(), SweepBase { scene: None, tunnel: Some(g), name: "cylinder".into() }));
+    };
+    let loaded = mps_driver::Scene::load(path).with_context(|| format!("--scene {}", path.display()))?;
+    let mps_driver::scene::Setup::Cylinder(c) = &loaded.setup else {
+        anyhow::bail!("--scene {}: not a tunnel scene (its setup must be Cylinder(...))", path.display());
+    };
+    let tunnel = geometry.map(Geometry::scene_name);
+    let name = tunnel.map_or_else(
+        || {
+            match c.tunnel {
+                mps_driver::scene::Tunnel::Paper => "Paper",
+                mps_driver::scene::Tunnel::Open => "Open",
+                mps_driver::scene::Tunnel::Custom { .. } => "Custom",
+            }
+            .to_string()
+        },
+        str::to_string,
+    );
+    Ok((name, SweepBase { scene: Some(path.to_path_buf()), tunnel, name: loaded.name.clone() }))
 }
 
 /// A sweep's name on the plot: `MPS, Paper tunnel, D/dp 20`.
@@ -554,6 +599,47 @@ mod tests {
     /// which the table then leaves empty; the pipeline does not depend on the length, and 2 s ran twice the
     /// steps): the driver runs, sweep.csv and the plots are written, and a second call does not rerun the
     /// finished case.
+    /// `--scene` sweeps any tunnel scene's first body: the case runs that scene (here the square column,
+    /// its tunnel kept) with the viscosity of its Re on the body's reference length; a scene that is not a
+    /// tunnel is refused before anything runs.
+    #[test]
+    fn a_sweep_of_a_scene_runs_its_body() {
+        let driver = runner::test_driver();
+        let out = std::env::temp_dir().join(format!("xtask-scene-sweep-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let args = |scene: &str| SweepArgs {
+            quick: false,
+            geometry: None,
+            scene: Some(workspace_root().join(scene)),
+            resolution: Some(5.0),
+            reynolds: vec![200.0],
+            end: Some(0.2),
+            set: vec!["output.recording=false".into()],
+            batch: batch::BatchArgs {
+                jobs: Some(1),
+                force: false,
+                launcher: batch::Launcher::Local,
+                driver: Some(driver.clone()),
+                until_converged: false,
+            },
+            slurm: launch::SlurmArgs::default(),
+            out: Some(out.clone()),
+        };
+        sweep(args("cases/square_cylinder.ron")).unwrap();
+        let ran = mps_driver::Scene::load(&out.join("re200/scene.ron")).unwrap();
+        assert_eq!(ran.name, "square_cylinder-re200");
+        // U D / Re with the square's cross-flow side D = 1 m.
+        assert!((ran.viscosity - 3.0 / 200.0).abs() < 1e-15, "{}", ran.viscosity);
+        let mps_driver::scene::Setup::Cylinder(c) = &ran.setup else { panic!("not a tunnel") };
+        assert_eq!(c.tunnel, mps_driver::scene::Tunnel::Paper);
+        assert_eq!(c.bodies.len(), 1);
+        assert_eq!(c.bodies[0].name, "square");
+        assert!(out.join("sweep.csv").exists());
+        let refused = sweep(args("cases/dam_break.ron")).unwrap_err();
+        assert!(format!("{refused:#}").contains("not a tunnel scene"), "{refused:#}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
     #[test]
     fn quick_sweep_runs_a_case_and_collects_it() {
         // `cargo test --workspace` builds the driver binary next to this test's directory.
@@ -562,7 +648,8 @@ mod tests {
         let _ = std::fs::remove_dir_all(&out);
         let args = || SweepArgs {
             quick: true,
-            geometry: Geometry::Paper,
+            geometry: Some(Geometry::Paper),
+            scene: None,
             resolution: None,
             reynolds: vec![100.0],
             end: Some(1.0),
