@@ -6,9 +6,9 @@
 //! lock-in verdict, Cd and Cl rms.
 //!
 //! `f_St0` is the fixed cylinder's shedding frequency in the same tunnel and resolution, given by
-//! `--shedding-frequency` (default 0.564 Hz: the paper tunnel at Re 100, D/dp 10, measured in session 9,
-//! docs/validation.md "Moving bodies"); at another resolution or tunnel measure it with a fixed-body run
-//! first and pass it.
+//! `--shedding-frequency` (default 0.616 Hz: the paper tunnel at Re 100, D/dp 10 with the default scheme,
+//! measured in session 21, docs/validation.md "Moving bodies"; the seed scheme's was 0.564 Hz); at another
+//! resolution, tunnel or scheme measure it with a fixed-body run first and pass it.
 //!
 //! Reference lock-in boundaries: an optional file (`--reference FILE`, default
 //! `docs/data/lockin_reference.csv` when it exists) with the header
@@ -26,8 +26,9 @@ use crate::runner::{self, read_summary};
 use crate::viv::{MotionStudy, label};
 use crate::{batch, launch, plot, tables};
 
-/// The fixed cylinder's shedding frequency in the paper tunnel at Re 100, D/dp 10 (Hz).
-const PAPER_TUNNEL_SHEDDING: f64 = 0.564;
+/// The fixed cylinder's shedding frequency in the paper tunnel at Re 100, D/dp 10, with the tunnel
+/// cylinder's default scheme (Hz; St 0.205, session 21).
+const PAPER_TUNNEL_SHEDDING: f64 = 0.616;
 
 /// `|A/D - reference A/D|` below which a reference row belongs to the study's amplitude.
 const AMPLITUDE_TOLERANCE: f64 = 0.05;
@@ -47,8 +48,9 @@ pub(crate) struct LockinArgs {
     /// Amplitude A/D of the transverse oscillation.
     #[arg(long, default_value_t = 0.25)]
     amplitude: f64,
-    /// The fixed cylinder's shedding frequency f_St0 (Hz). Default 0.564: the paper tunnel at Re 100,
-    /// D/dp 10 (docs/validation.md); measure it at another resolution.
+    /// The fixed cylinder's shedding frequency f_St0 (Hz). Default 0.616: the paper tunnel at Re 100,
+    /// D/dp 10 with the default scheme of cases/oscillating.ron (docs/validation.md); measure it at
+    /// another resolution or scheme.
     #[arg(long, default_value_t = PAPER_TUNNEL_SHEDDING)]
     shedding_frequency: f64,
     /// Simulated time per case (s). Default 30 (the motion from 3 s with a 2-s ramp, the analysis window

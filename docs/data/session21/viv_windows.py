@@ -14,6 +14,27 @@ import csv
 import sys
 
 
+def window_maxima(d, window=2.0, body="cylinder", diameter=1.0):
+    """(start, largest |y|/D) of consecutive windows of `window` seconds from 3 s, and the run's rows."""
+    with open(f"{d}/forces.csv") as f:
+        rows = list(csv.DictReader(f))
+    t = [float(r["time"]) for r in rows]
+    y = [float(r[f"{body}_dy"]) / diameter for r in rows]
+    maxima, lo = [], 3.0
+    while lo + window <= t[-1] + 1e-9:
+        seg = [abs(v) for tt, v in zip(t, y) if lo <= tt < lo + window]
+        maxima.append((lo, max(seg) if seg else float("nan")))
+        lo += window
+    return maxima, rows
+
+
+def settled_amplitude(d, start=20.0, window=2.0, body="cylinder", diameter=1.0):
+    """Mean, least and largest of the window maxima from `start`."""
+    maxima, _ = window_maxima(d, window, body, diameter)
+    settled = [m for lo, m in maxima if lo >= start]
+    return sum(settled) / len(settled), min(settled), max(settled)
+
+
 def main(argv):
     dirs, start, window, diameter, body = [], 20.0, 2.0, 1.0, "cylinder"
     it = iter(argv)
@@ -29,16 +50,9 @@ def main(argv):
         else:
             dirs.append(a)
     for d in dirs:
-        with open(f"{d}/forces.csv") as f:
-            rows = list(csv.DictReader(f))
+        maxima, rows = window_maxima(d, window, body, diameter)
         t = [float(r["time"]) for r in rows]
-        y = [float(r[f"{body}_dy"]) / diameter for r in rows]
         cd = [float(r["cd"]) for r in rows]
-        maxima, lo = [], 3.0
-        while lo + window <= t[-1] + 1e-9:
-            seg = [abs(v) for tt, v in zip(t, y) if lo <= tt < lo + window]
-            maxima.append((lo, max(seg) if seg else float("nan")))
-            lo += window
         settled = [m for lo, m in maxima if lo >= start]
         mean = sum(settled) / len(settled) if settled else float("nan")
         spread = (max(settled) - min(settled)) if settled else float("nan")
