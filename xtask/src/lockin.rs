@@ -30,6 +30,9 @@ use crate::{batch, launch, plot, tables};
 /// cylinder's default scheme (Hz; St 0.205, session 21).
 const PAPER_TUNNEL_SHEDDING: f64 = 0.616;
 
+/// The same cylinder's lift amplitude (`cl_amplitude` of its summary, Cl; session 21).
+const PAPER_TUNNEL_LIFT: f64 = 0.371;
+
 /// `|A/D - reference A/D|` below which a reference row belongs to the study's amplitude.
 const AMPLITUDE_TOLERANCE: f64 = 0.05;
 
@@ -53,6 +56,13 @@ pub(crate) struct LockinArgs {
     /// another resolution or scheme.
     #[arg(long, default_value_t = PAPER_TUNNEL_SHEDDING)]
     shedding_frequency: f64,
+    /// The fixed cylinder's lift amplitude (Cl: `metrics.cl_amplitude` of its summary). Default 0.371: the
+    /// same run as the default `--shedding-frequency`. Each wake peak is also read against it, and a case
+    /// counts as locked in only if its wake peak is below the threshold of both the forced peak and this:
+    /// above about 1.2 f_St0 the forced peak holds an inertial reaction growing as f^2, which alone would
+    /// make any wake peak look small.
+    #[arg(long, default_value_t = PAPER_TUNNEL_LIFT)]
+    shedding_lift: f64,
     /// Simulated time per case (s). Default 30 (the motion from 3 s with a 2-s ramp, the analysis window
     /// from 8 s: 12 cycles at 0.6 f_St0); 1.5 with --quick.
     #[arg(long)]
@@ -96,6 +106,11 @@ pub(crate) fn lockin(args: LockinArgs) -> Result<()> {
         "--shedding-frequency {} must be a positive frequency in Hz",
         args.shedding_frequency
     );
+    anyhow::ensure!(
+        args.shedding_lift.is_finite() && args.shedding_lift > 0.0,
+        "--shedding-lift {} must be a positive lift coefficient amplitude",
+        args.shedding_lift
+    );
     let end = args.end.unwrap_or(if args.quick { 1.5 } else { 30.0 });
     let out = runner::results_folder(args.out.as_deref(), &format!("results/lockin/d{resolution}"))?;
     let study =
@@ -130,27 +145,33 @@ pub(crate) fn lockin(args: LockinArgs) -> Result<()> {
         end,
         amplitude: args.amplitude,
         shedding_frequency: args.shedding_frequency,
+        shedding_lift: Some(args.shedding_lift),
         frequency_ratio: ratios,
     };
     let reference = args.reference.clone();
-    let settings = Settings { amplitude: args.amplitude, shedding_frequency: args.shedding_frequency };
+    let settings = Settings {
+        amplitude: args.amplitude,
+        shedding_frequency: args.shedding_frequency,
+        shedding_lift: Some(args.shedding_lift),
+    };
     launch::run_study(&out, kind, &runs, &args.batch, &args.slurm, "lockin", || {
         collect(&cases, &out, &settings, reference.as_deref())
     })
 }
 
-/// The study's amplitude and `f_St0`, for the tables and the reference rows.
-struct Settings {
-    amplitude: f64,
-    shedding_frequency: f64,
+/// The study's amplitude, `f_St0` and the fixed cylinder's lift amplitude, for the tables, the verdict and
+/// the reference rows.
+pub(crate) struct Settings {
+    pub(crate) amplitude: f64,
+    pub(crate) shedding_frequency: f64,
+    pub(crate) shedding_lift: Option<f64>,
 }
 
 /// `cargo xtask collect` of a lock-in study.
 pub(crate) fn collect_study(
     dir: &Path,
     frequency_ratio: &[f64],
-    shedding_frequency: f64,
-    amplitude: f64,
+    settings: Settings,
     cases: &[mps_driver::study::StudyCase],
 ) -> Result<()> {
     anyhow::ensure!(
@@ -165,7 +186,7 @@ pub(crate) fn collect_study(
         .zip(cases)
         .map(|(&r, c)| Case { frequency_ratio: r, dir: dir.join(&c.dir) })
         .collect();
-    collect(&cases, dir, &Settings { amplitude, shedding_frequency }, None)
+    collect(&cases, dir, &settings, None)
 }
 
 /// One row of `lockin.csv` (and `lockin.md`); empty cells are figures a run did not reach.
@@ -183,6 +204,9 @@ struct LockinRow {
     wake_frequency_ratio: Option<f64>,
     #[serde(serialize_with = "tables::fixed_or_empty::<3, _>")]
     wake_peak_ratio: Option<f64>,
+    /// The wake peak's amplitude over the fixed cylinder's lift amplitude.
+    #[serde(default, serialize_with = "tables::fixed_or_empty::<3, _>")]
+    wake_to_natural: Option<f64>,
     locked_in: String,
     #[serde(serialize_with = "tables::fixed_or_empty::<4, _>")]
     cd_mean: Option<f64>,
@@ -197,13 +221,14 @@ struct LockinRow {
 }
 
 impl LockinRow {
-    const HEADER: [&str; 13] = [
+    const HEADER: [&str; 14] = [
         "frequency_ratio",
         "forcing_frequency",
         "forced_lift_amplitude",
         "wake_frequency",
         "wake_frequency_ratio",
         "wake_peak_ratio",
+        "wake_to_natural",
         "locked_in",
         "cd_mean",
         "cl_rms",
@@ -240,6 +265,7 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
         };
         let motion = s.metrics.cylinder().and_then(|c| c.bodies.first()).and_then(|b| b.motion.as_ref());
         let wake = motion.and_then(|m| m.wake_peak);
+        let wake_to_natural = wake.zip(settings.shedding_lift).map(|(w, natural)| w.amplitude / natural);
         let k = runner::cylinder_coefficients(&s);
         if !s.status.is_ok() {
             eprintln!("lockin: f/f_St0 {}: {}", case.frequency_ratio, s.status);
@@ -251,11 +277,8 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
             wake_frequency: wake.map(|w| w.frequency),
             wake_frequency_ratio: wake.map(|w| w.frequency / settings.shedding_frequency),
             wake_peak_ratio: wake.map(|w| w.ratio_to_forced),
-            locked_in: match motion.and_then(|m| m.locked_in) {
-                Some(true) => "yes".into(),
-                Some(false) => "no".into(),
-                None => String::new(),
-            },
+            wake_to_natural,
+            locked_in: verdict(motion.and_then(|m| m.locked_in), wake_to_natural),
             cd_mean: k.map(|k| k.cd_mean),
             cl_rms: k.and_then(|k| k.cl_rms),
             steps: s.steps,
@@ -274,11 +297,20 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
         .into_iter()
         .filter(|r| (r.amplitude_over_d - settings.amplitude).abs() <= AMPLITUDE_TOLERANCE)
         .collect();
+    let natural = settings.shedding_lift.map_or_else(
+        || "no fixed-cylinder lift given".to_string(),
+        |l| {
+            format!(
+                "and below {} of the fixed cylinder's lift amplitude {l}",
+                mps_analysis::LOCK_IN_THRESHOLD
+            )
+        },
+    );
     let mut md = format!(
         "A/D = {}, f_St0 = {} Hz. Lock-in: the largest lift peak apart from the forcing and its harmonics is \
-         below {} of the forced peak (mps_analysis::LOCK_IN_THRESHOLD).\n\n\
-         | f / f_St0 | forcing Hz | forced Cl amplitude | wake peak Hz | wake f / f_St0 | wake / forced | locked in | Cd mean | Cl rms | steps | simulated s | wall s | status |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         below {} of the forced peak (mps_analysis::LOCK_IN_THRESHOLD; the summary's `locked_in`) {natural}.\n\n\
+         | f / f_St0 | forcing Hz | forced Cl amplitude | wake peak Hz | wake f / f_St0 | wake / forced | wake / fixed lift | locked in | Cd mean | Cl rms | steps | simulated s | wall s | status |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         settings.amplitude,
         settings.shedding_frequency,
         mps_analysis::LOCK_IN_THRESHOLD
@@ -291,6 +323,19 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
     tables::write(&out.join("lockin.md"), md.as_bytes())?;
     eprintln!("lockin: wrote {} and {}", out.join("lockin.csv").display(), out.join("lockin.md").display());
     draw_files(&rows, &matching, out)
+}
+
+/// The study's lock-in cell: the summary's `locked_in` (the wake peak against the forced one), overruled
+/// when the wake peak holds the threshold's share of the fixed cylinder's lift or more.
+fn verdict(locked_in: Option<bool>, wake_to_natural: Option<f64>) -> String {
+    match locked_in {
+        Some(true) if wake_to_natural.is_some_and(|r| r >= mps_analysis::LOCK_IN_THRESHOLD) => {
+            "no (wake peak against the fixed lift)".into()
+        }
+        Some(true) => "yes".into(),
+        Some(false) => "no".into(),
+        None => String::new(),
+    }
 }
 
 /// The reference part of `lockin.md`.
@@ -391,10 +436,10 @@ where
         chart.draw_series(std::iter::once(Circle::new((r.frequency_ratio, v), 6, style))).map_err(e)?;
     }
     let note = if reference.is_empty() {
-        "MPS, Re = 100. Filled: locked in (below the dashed threshold). No reference lock-in band drawn \
+        "MPS, Re = 100. Filled: locked in (below the dashed threshold, and the wake peak below it against the fixed lift). No reference lock-in band drawn \
          (docs/data/lockin_reference.csv absent or no row at this A/D)."
     } else {
-        "MPS, Re = 100. Filled: locked in (below the dashed threshold). Shaded: reference lock-in bands at \
+        "MPS, Re = 100. Filled: locked in (below the dashed threshold, and the wake peak below it against the fixed lift). Shaded: reference lock-in bands at \
          this A/D (lockin.md lists them)."
     };
     foot.draw(&Text::new(note, (14, 14), ("sans-serif", 14))).map_err(e)?;
@@ -414,6 +459,7 @@ mod tests {
             wake_frequency: Some(0.52),
             wake_frequency_ratio: Some(0.92),
             wake_peak_ratio: Some(0.62),
+            wake_to_natural: Some(0.61),
             locked_in: "no".into(),
             cd_mean: None,
             cl_rms: None,
@@ -427,6 +473,17 @@ mod tests {
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         assert_eq!(text.lines().next().unwrap(), LockinRow::HEADER.join(","));
         assert_eq!(tables::cells(&row).unwrap()[5], "0.620");
+    }
+
+    /// The 1.4 f_St0 case of session 21: a wake peak at 0.12 of the forced peak (which holds the inertial
+    /// reaction) but 0.61 of the fixed cylinder's lift is not lock-in; 0.16 of that lift is.
+    #[test]
+    fn a_wake_peak_as_large_as_the_fixed_lift_is_not_lock_in() {
+        assert_eq!(verdict(Some(true), Some(0.61)), "no (wake peak against the fixed lift)");
+        assert_eq!(verdict(Some(true), Some(0.16)), "yes");
+        assert_eq!(verdict(Some(true), None), "yes");
+        assert_eq!(verdict(Some(false), Some(0.1)), "no");
+        assert_eq!(verdict(None, None), "");
     }
 
     #[test]

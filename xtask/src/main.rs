@@ -212,9 +212,18 @@ pub(crate) fn collect_study(dir: &Path) -> Result<()> {
         mps_driver::study::StudyKind::Viv { reduced_velocity, mass_ratio, damping_ratio, .. } => {
             viv::collect_study(dir, &reduced_velocity, mass_ratio, damping_ratio, &study.cases)
         }
-        mps_driver::study::StudyKind::LockIn { frequency_ratio, shedding_frequency, amplitude, .. } => {
-            lockin::collect_study(dir, &frequency_ratio, shedding_frequency, amplitude, &study.cases)
-        }
+        mps_driver::study::StudyKind::LockIn {
+            frequency_ratio,
+            shedding_frequency,
+            shedding_lift,
+            amplitude,
+            ..
+        } => lockin::collect_study(
+            dir,
+            &frequency_ratio,
+            lockin::Settings { amplitude, shedding_frequency, shedding_lift },
+            &study.cases,
+        ),
     }
 }
 

@@ -157,6 +157,10 @@ pub enum StudyKind {
         amplitude: f64,
         /// The fixed cylinder's shedding frequency f_St0 (Hz) the ratios are taken of.
         shedding_frequency: f64,
+        /// The fixed cylinder's lift amplitude (Cl) each wake peak is compared with (absent in studies
+        /// written before it existed).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shedding_lift: Option<f64>,
         /// Frequency ratio f / f_St0 of each case.
         frequency_ratio: Vec<f64>,
     },
