@@ -436,11 +436,11 @@ where
         chart.draw_series(std::iter::once(Circle::new((r.frequency_ratio, v), 6, style))).map_err(e)?;
     }
     let note = if reference.is_empty() {
-        "MPS, Re = 100. Filled: locked in (below the dashed threshold, and the wake peak below it against the fixed lift). No reference lock-in band drawn \
-         (docs/data/lockin_reference.csv absent or no row at this A/D)."
+        "MPS, Re = 100. Filled: locked in (below the dashed line, and below it against the fixed lift). \
+         No reference band (docs/data/lockin_reference.csv absent or no row at this A/D)."
     } else {
-        "MPS, Re = 100. Filled: locked in (below the dashed threshold, and the wake peak below it against the fixed lift). Shaded: reference lock-in bands at \
-         this A/D (lockin.md lists them)."
+        "MPS, Re = 100. Filled: locked in (below the dashed line, and below it against the fixed lift). \
+         Shaded: reference lock-in bands at this A/D (lockin.md lists them)."
     };
     foot.draw(&Text::new(note, (14, 14), ("sans-serif", 14))).map_err(e)?;
     Ok(())

@@ -545,11 +545,13 @@ where
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(e)?;
-        let series: Vec<(f64, f64)> = points
+        // In U* order: a study lists its cases in the order they were asked for.
+        let mut series: Vec<(f64, f64)> = points
             .iter()
             .filter_map(|p| Some((p.0, if pick == 1 { p.1? } else { p.2? })))
             .filter(|(_, v)| v.is_finite() && *v <= y_max)
             .collect();
+        series.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart.draw_series(LineSeries::new(series.clone(), MPS_BLUE.stroke_width(2))).map_err(e)?;
         chart.draw_series(series.iter().map(|&p| Circle::new(p, 5, MPS_BLUE.filled()))).map_err(e)?;
         draw_reference(&mut chart, reference, &sources, pick, y_max).map_err(e)?;
