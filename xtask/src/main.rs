@@ -242,7 +242,6 @@ fn sweep(args: SweepArgs) -> Result<()> {
     };
     let end = args.end.unwrap_or(if args.quick { 25.0 } else { 33.0 });
     let (geometry, base) = sweep_base(args.scene.as_deref(), args.geometry)?;
-    let geometry = geometry.as_str();
     let out = runner::results_folder(
         args.out.as_deref(),
         &format!("results/sweep/{}-d{}", geometry.to_lowercase(), resolution),
@@ -301,28 +300,25 @@ struct SweepBase {
 /// The sweep's tunnel name (for folders and plots) and its base: `--geometry` or the paper tunnel without
 /// a scene; with `--scene FILE`, the scene's tunnel unless `--geometry` is given. A scene that is not a
 /// tunnel scene, or does not read, is refused here, before anything runs.
-fn sweep_base(scene: Option<&Path>, geometry: Option<Geometry>) -> Result<(String, SweepBase)> {
+fn sweep_base(scene: Option<&Path>, geometry: Option<Geometry>) -> Result<(&'static str, SweepBase)> {
     let Some(path) = scene else {
         let g = geometry.unwrap_or(Geometry::Paper).scene_name();
-        return Ok((g.to_string(), SweepBase { scene: None, tunnel: Some(g), name: "cylinder".into() }));
+        return Ok((g, SweepBase { scene: None, tunnel: Some(g), name: "cylinder".into() }));
     };
     let loaded = mps_driver::Scene::load(path).with_context(|| format!("--scene {}", path.display()))?;
     let mps_driver::scene::Setup::Cylinder(c) = &loaded.setup else {
         anyhow::bail!("--scene {}: not a tunnel scene (its setup must be Cylinder(...))", path.display());
     };
     let tunnel = geometry.map(Geometry::scene_name);
-    let name = tunnel.map_or_else(
-        || {
-            match c.tunnel {
-                mps_driver::scene::Tunnel::Paper => "Paper",
-                mps_driver::scene::Tunnel::Open => "Open",
-                mps_driver::scene::Tunnel::Custom { .. } => "Custom",
-            }
-            .to_string()
-        },
-        str::to_string,
-    );
-    Ok((name, SweepBase { scene: Some(path.to_path_buf()), tunnel, name: loaded.name.clone() }))
+    let own = match c.tunnel {
+        mps_driver::scene::Tunnel::Paper => "Paper",
+        mps_driver::scene::Tunnel::Open => "Open",
+        mps_driver::scene::Tunnel::Custom { .. } => "Custom",
+    };
+    Ok((
+        tunnel.unwrap_or(own),
+        SweepBase { scene: Some(path.to_path_buf()), tunnel, name: loaded.name.clone() },
+    ))
 }
 
 /// A sweep's name on the plot: `MPS, Paper tunnel, D/dp 20`.
@@ -624,13 +620,7 @@ mod tests {
             reynolds: vec![200.0],
             end: Some(0.2),
             set: vec!["output.recording=false".into()],
-            batch: batch::BatchArgs {
-                jobs: Some(1),
-                force: false,
-                launcher: batch::Launcher::Local,
-                driver: Some(driver.clone()),
-                until_converged: false,
-            },
+            batch: batch::BatchArgs { jobs: Some(1), driver: Some(driver.clone()), ..Default::default() },
             slurm: launch::SlurmArgs::default(),
             out: Some(out.clone()),
         };
@@ -663,13 +653,7 @@ mod tests {
             reynolds: vec![100.0],
             end: Some(1.0),
             set: Vec::new(),
-            batch: batch::BatchArgs {
-                jobs: Some(1),
-                force: false,
-                launcher: batch::Launcher::Local,
-                driver: Some(driver.clone()),
-                until_converged: false,
-            },
+            batch: batch::BatchArgs { jobs: Some(1), driver: Some(driver.clone()), ..Default::default() },
             slurm: launch::SlurmArgs::default(),
             out: Some(out.clone()),
         };

@@ -270,13 +270,17 @@ fn wall_models_mirror_as_documented() {
     assert!((slip - DVec2::new(2.0, -0.5)).length() < 1e-14);
 }
 
-/// Hydrostatic pressure over a flat wall (two dummy rows, one wall row, fluid above): the exact gradient is
-/// rho g everywhere. The first fluid row reaches the first dummy row (at 2 l0, weight 0.05 with the 2.1 l0
-/// radius), so with dummies left out (the paper) its gradient misses those pairs: 1.5 % low. With the
-/// extrapolated dummy pressure, which is exact for a hydrostatic field, the lattice sum is whole again and
-/// the gradient exact to round-off.
-#[test]
-fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall() {
+/// A flat wall across a lattice periodic along it (spacing 0.1: two dummy rows, one wall row, fluid above)
+/// under the linear pressure `slope . r + offset`: the exact field, the field as solved (pressure unknowns
+/// only, the dummies 0) and the first two fluid rows.
+struct FlatWall {
+    lattice: Lattice,
+    exact: Vec<f64>,
+    solved: Vec<f64>,
+    first_rows: Vec<usize>,
+}
+
+fn flat_wall(slope: DVec2, offset: f64) -> FlatWall {
     let l0 = 0.1;
     let mut l = lattice(24, 16, l0, [true, false]);
     let row = |p: DVec2| (p.y / l0 - 0.5).round() as usize;
@@ -287,13 +291,22 @@ fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall(
             _ => ParticleKind::Fluid,
         };
     }
+    let exact: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + offset).collect();
+    let solved = exact.iter().zip(&l.kinds).map(|(&p, k)| if k.has_pressure() { p } else { 0.0 }).collect();
+    let first_rows = (0..l.positions.len()).filter(|&i| matches!(row(l.positions[i]), 3 | 4)).collect();
+    FlatWall { lattice: l, exact, solved, first_rows }
+}
+
+/// Hydrostatic pressure over a flat wall (two dummy rows, one wall row, fluid above): the exact gradient is
+/// rho g everywhere. The first fluid row reaches the first dummy row (at 2 l0, weight 0.05 with the 2.1 l0
+/// radius), so with dummies left out (the paper) its gradient misses those pairs: 1.5 % low. With the
+/// extrapolated dummy pressure, which is exact for a hydrostatic field, the lattice sum is whole again and
+/// the gradient exact to round-off.
+#[test]
+fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall() {
     let (density, g) = (1000.0, DVec2::new(0.0, -9.81));
     let slope = density * g;
-    let exact: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + 1e5).collect();
-    let solved: Vec<f64> =
-        exact.iter().zip(&l.kinds).map(|(&p, k)| if k.has_pressure() { p } else { 0.0 }).collect();
-    let first_rows: Vec<usize> =
-        (0..l.positions.len()).filter(|&i| matches!(row(l.positions[i]), 3 | 4)).collect();
+    let FlatWall { lattice: l, exact, solved, first_rows } = flat_wall(slope, 1e5);
     let mut min = vec![0.0; solved.len()];
     let mut grad = vec![DVec2::ZERO; solved.len()];
     let worst = |grad: &[DVec2]| first_rows.iter().map(|&i| (grad[i] - slope).length()).fold(0.0, f64::max);
@@ -326,25 +339,11 @@ fn extrapolated_dummy_pressure_makes_the_hydrostatic_gradient_exact_at_the_wall(
 /// gradient is 0.8 % off (the dummy pairs' share of the lattice sum; 0.5 % is the test's floor).
 #[test]
 fn dummies_of_an_accelerating_wall_carry_the_pressure_of_its_acceleration() {
-    let l0 = 0.1;
-    let mut l = lattice(24, 16, l0, [true, false]);
-    let row = |p: DVec2| (p.y / l0 - 0.5).round() as usize;
-    for (k, p) in l.kinds.iter_mut().zip(&l.positions) {
-        *k = match row(*p) {
-            0 | 1 => ParticleKind::Dummy,
-            2 => ParticleKind::Wall,
-            _ => ParticleKind::Fluid,
-        };
-    }
     // A vibrating body's wall: 5.7 m/s^2 is A (2 pi f)^2 at A = 0.4 m, f = 0.6 Hz; normal to the wall, as
     // the lattice is periodic along it (a linear field along it would jump at the seam).
     let (density, a) = (1000.0, DVec2::new(0.0, 5.7));
     let slope = -density * a;
-    let exact: Vec<f64> = l.positions.iter().map(|q| slope.dot(*q) + 1e4).collect();
-    let solved: Vec<f64> =
-        exact.iter().zip(&l.kinds).map(|(&p, k)| if k.has_pressure() { p } else { 0.0 }).collect();
-    let first_rows: Vec<usize> =
-        (0..l.positions.len()).filter(|&i| matches!(row(l.positions[i]), 3 | 4)).collect();
+    let FlatWall { lattice: l, exact, solved, first_rows } = flat_wall(slope, 1e4);
     let ops = l.ops().with_dummy_pressure(true);
     let kinds = l.kinds.clone();
     let moving = |i: usize| if kinds[i] == ParticleKind::Fluid { DVec2::ZERO } else { a };
