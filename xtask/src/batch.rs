@@ -36,8 +36,9 @@ pub struct BatchArgs {
     /// copy that later builds cannot replace while a long study runs.
     #[arg(long)]
     pub driver: Option<PathBuf>,
-    /// Every case stops once its St and mean Cd have settled (`mps-driver run --until-converged`; the
-    /// case's end time stays the longest it may run). Each summary's `stop_reason` says which stopped.
+    /// Every case stops once its St and mean Cd (and every elastic body's settled amplitude) have settled
+    /// (`mps-driver run --until-converged`; the case's end time stays the longest it may run). Each
+    /// summary's `stop_reason` says which stopped.
     #[arg(long)]
     pub until_converged: bool,
 }

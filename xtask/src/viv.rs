@@ -307,6 +307,13 @@ fn csv_position(e: &csv::Error, headers: &csv::StringRecord) -> String {
 struct VivRow {
     #[serde(serialize_with = "tables::fixed::<2, _>")]
     reduced_velocity: f64,
+    /// The settled amplitude (`metrics.bodies[0].motion.settled`: the mean cycle amplitude of the
+    /// window's late half), the figure the plot draws and the reference is compared with.
+    #[serde(default, serialize_with = "tables::fixed_or_empty::<4, _>")]
+    amplitude_settled: Option<f64>,
+    /// Its trend (later cycles against earlier ones, relative): near zero once the response has settled.
+    #[serde(default, serialize_with = "tables::fixed_or_empty::<3, _>")]
+    amplitude_trend: Option<f64>,
     #[serde(serialize_with = "tables::fixed_or_empty::<4, _>")]
     amplitude_max: Option<f64>,
     #[serde(serialize_with = "tables::fixed_or_empty::<4, _>")]
@@ -328,8 +335,16 @@ struct VivRow {
 }
 
 impl VivRow {
-    const HEADER: [&str; 11] = [
+    /// The amplitude the plot draws: the settled one, else (a case whose late window half held fewer than
+    /// two cycles, or a table from before the settled column) the largest excursion.
+    fn plotted_amplitude(&self) -> Option<f64> {
+        self.amplitude_settled.or(self.amplitude_max)
+    }
+
+    const HEADER: [&str; 13] = [
         "reduced_velocity",
+        "amplitude_settled",
+        "amplitude_trend",
         "amplitude_max",
         "amplitude_rms",
         "frequency_ratio",
@@ -360,6 +375,8 @@ fn collect(cases: &[Case], out: &Path, mount: Mount, reference: Option<&Path>) -
         }
         rows.push(VivRow {
             reduced_velocity: case.reduced_velocity,
+            amplitude_settled: motion.and_then(|m| m.settled).map(|s| s.amplitude),
+            amplitude_trend: motion.and_then(|m| m.settled).map(|s| s.trend),
             amplitude_max: motion.map(|m| m.amplitude_max),
             amplitude_rms: motion.map(|m| m.amplitude_rms),
             frequency_ratio: motion.and_then(|m| m.frequency_ratio),
@@ -373,7 +390,7 @@ fn collect(cases: &[Case], out: &Path, mount: Mount, reference: Option<&Path>) -
         });
     }
     let mut md = String::from(
-        "| U* | A/D max | A/D (rms x sqrt 2) | f / f_n | St | Cd mean | energy residual | steps | simulated s | wall s | status |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| U* | A/D settled | trend | A/D max | A/D (rms x sqrt 2) | f / f_n | St | Cd mean | energy residual | steps | simulated s | wall s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for row in &rows {
         md.push_str(&tables::markdown_line(&tables::cells(row)?));
@@ -384,7 +401,7 @@ fn collect(cases: &[Case], out: &Path, mount: Mount, reference: Option<&Path>) -
     tables::write(&out.join("viv.md"), md.as_bytes())?;
     eprintln!("viv: wrote {} and {}", out.join("viv.csv").display(), out.join("viv.md").display());
     let points: Vec<(f64, Option<f64>, Option<f64>)> =
-        rows.iter().map(|r| (r.reduced_velocity, r.amplitude_max, r.frequency_ratio)).collect();
+        rows.iter().map(|r| (r.reduced_velocity, r.plotted_amplitude(), r.frequency_ratio)).collect();
     draw_files(&points, &matching, out)
 }
 
@@ -414,7 +431,7 @@ fn replot(table: &Path, out: Option<&Path>, mount: Mount, reference: Option<&Pat
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let (_, matching) = matching_reference(reference, mount)?;
     let points: Vec<(f64, Option<f64>, Option<f64>)> =
-        rows.iter().map(|r| (r.reduced_velocity, r.amplitude_max, r.frequency_ratio)).collect();
+        rows.iter().map(|r| (r.reduced_velocity, r.plotted_amplitude(), r.frequency_ratio)).collect();
     draw_files(&points, &matching, &out)?;
     eprintln!("viv: wrote {} and {}", out.join("viv.png").display(), out.join("viv.svg").display());
     Ok(())
@@ -443,8 +460,8 @@ fn reference_section(
     let mut s = format!(
         "\nReference points of {} matching {run} (mass ratio within 10 %, damping ratio within 0.005), beside \
          the simulated case at the nearest U*:\n\n\
-         | source | m* | zeta | Re | U* | A/D | f / f_n | how | simulated U* | simulated A/D max | simulated f / f_n |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | source | m* | zeta | Re | U* | A/D | f / f_n | how | simulated U* | simulated A/D settled | trend | simulated A/D max | simulated f / f_n |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         path.display()
     );
     let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
@@ -455,7 +472,7 @@ fn reference_section(
                 .total_cmp(&(b.reduced_velocity - r.reduced_velocity).abs())
         });
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:?} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:?} | {} | {} | {} | {} | {} |\n",
             r.source,
             r.mass_ratio,
             r.damping_ratio,
@@ -465,6 +482,8 @@ fn reference_section(
             r.frequency_ratio.map_or(String::new(), |f| f.to_string()),
             r.how,
             nearest.map_or(String::new(), |n| format!("{:.2}", n.reduced_velocity)),
+            cell(nearest.and_then(|n| n.amplitude_settled)),
+            nearest.and_then(|n| n.amplitude_trend).map_or(String::new(), |t| format!("{t:+.3}")),
             cell(nearest.and_then(|n| n.amplitude_max)),
             cell(nearest.and_then(|n| n.frequency_ratio)),
         ));
@@ -527,7 +546,12 @@ where
     let (top, bottom) = main.split_vertically((HEIGHT - foot_height) / 2);
     let u_max = points.iter().map(|p| p.0).fold(10.0f64, f64::max) + 1.0;
     for (area, caption, y_max, pick) in [
-        (&top, "Amplitude A/D (largest |y|/D in the window) against U* = U / (f_n D)", 1.0, 1usize),
+        (
+            &top,
+            "Amplitude A/D (settled: late-half cycles; else largest |y|/D) against U* = U / (f_n D)",
+            1.0,
+            1usize,
+        ),
         (&bottom, "Frequency ratio f / f_n of the displacement against U*", 2.0, 2usize),
     ] {
         let mut chart = ChartBuilder::on(area)
@@ -628,12 +652,36 @@ mod tests {
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         assert_eq!(text.lines().next().unwrap(), VivRow::HEADER.join(","));
         assert_eq!(tables::cells(&row).unwrap()[1], "0.5000");
+        assert_eq!(tables::cells(&row).unwrap()[2], "0.010");
     }
 
+    /// A table written before the settled amplitude existed still replots, from its largest excursion;
+    /// a new row plots its settled amplitude.
+    #[test]
+    fn the_plot_draws_the_settled_amplitude_and_old_tables_their_largest_excursion() {
+        let dir = std::env::temp_dir().join(format!("xtask-viv-old-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let table = dir.join("viv.csv");
+        std::fs::write(
+            &table,
+            "reduced_velocity,amplitude_max,amplitude_rms,frequency_ratio,strouhal,cd_mean,energy_residual,\
+             steps,simulated_time,wall_seconds,status\n4.47,0.4700,0.4100,0.9040,0.1770,2.0400,0.000,7500,30.00,900.0,ok\n",
+        )
+        .unwrap();
+        let rows: Vec<VivRow> = read_reference_csv(&table).unwrap();
+        assert_eq!((rows[0].amplitude_settled, rows[0].plotted_amplitude()), (None, Some(0.47)));
+        assert_eq!(row(5.0, 0.4).plotted_amplitude(), Some(0.4));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A case at `u` whose late cycles settled at `a` (trend 0.01), with a larger excursion `1.2 a` during
+    /// its growth.
     fn row(u: f64, a: f64) -> VivRow {
         VivRow {
             reduced_velocity: u,
-            amplitude_max: Some(a),
+            amplitude_settled: Some(a),
+            amplitude_trend: Some(0.01),
+            amplitude_max: Some(1.2 * a),
             amplitude_rms: None,
             frequency_ratio: Some(1.0),
             strouhal: None,
@@ -674,7 +722,7 @@ mod tests {
         let text = reference_section(&matching, &rows, Some(&file), mount);
         assert!(
             text.contains(
-                "| synthetic A | 10 | 0 | 100 | 5.1 | 0.55 | 0.98 | Table | 5.00 | 0.4000 | 1.0000 |"
+                "| synthetic A | 10 | 0 | 100 | 5.1 | 0.55 | 0.98 | Table | 5.00 | 0.4000 | +0.010 | 0.4800 | 1.0000 |"
             ),
             "{text}"
         );

@@ -30,8 +30,11 @@
 //!   number), in two passes: [`lift_filter_cutoff`] sets the lift filter to twice the shedding frequency of a
 //!   first pass; [`lift_noise_ratio`] (the raw lift's standard deviation over the filtered amplitude, the
 //!   measure of the method's pressure noise);
-//! - [`SettlingRule`]: the stopping rule of a force-analysis run: the running St and mean Cd have stayed
-//!   within a relative tolerance over the last cycles of a window that holds enough of them;
+//! - [`settled_amplitude`]: the settled amplitude of a response that builds up (a body on springs): the
+//!   mean amplitude of the whole cycles in the window's late half and its trend;
+//! - [`SettlingRule`]: the stopping rule of a force-analysis run: the running St and mean Cd (and the
+//!   settled amplitude of every elastic body) have stayed within a relative tolerance over the last cycles
+//!   of a window that holds enough of them;
 //! - [`SlabAverage`]: time-averaged velocity in the bins of a thin slab, and its statistics:
 //!   [`section_statistics`] (mean stream speed, transverse velocity and non-uniformity
 //!   `max |u_j - U_mean| / U_mean` of a cross-section's core) and [`recirculation_length`] (the mean
@@ -76,6 +79,7 @@ mod error;
 mod filter;
 mod lockin;
 mod reference;
+mod response;
 mod series;
 mod settling;
 mod shedding;
@@ -96,6 +100,7 @@ pub use reference::{
     couette_velocity, couette_wall_shear, decay_rate, poiseuille_velocity, poiseuille_wall_shear,
     shear_wave_decay_rate, taylor_green_decay_rate, taylor_green_fit_window,
 };
+pub use response::{SETTLED_MIN_CYCLES, SettledAmplitude, settled_amplitude};
 pub use series::{after_time, resample_uniform};
 pub use settling::{REFERENCE_STROUHAL, SettlingCheck, SettlingRule, SettlingVerdict};
 pub use shedding::{Shedding, SheddingParams, SheddingResult, shedding};

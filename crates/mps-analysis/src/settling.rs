@@ -5,7 +5,9 @@
 //! shedding cycles those estimates change less and less as the run goes on; simulating further only buys
 //! digits the resolution error swamps. The rule here looks at the estimates the run has produced so far
 //! (one [`SettlingCheck`] every half reference period) and says whether the last ones have stayed within a
-//! relative tolerance of the newest over a span of whole cycles.
+//! relative tolerance of the newest over a span of whole cycles. A body on springs has a third estimate,
+//! its settled amplitude ([`crate::settled_amplitude`]): a response still building up moves the drag and
+//! the frequency little near the edges of the lock-in range, so the amplitude is watched as well.
 
 use serde::{Deserialize, Serialize};
 
@@ -36,9 +38,9 @@ pub struct SettlingRule {
     /// the window must last as many periods `D / (0.2 U)`). Default 8, at least 2.
     #[serde(default = "default_min_cycles")]
     pub min_cycles: f64,
-    /// Largest relative change of St and of the mean Cd, between the newest estimate and every estimate
-    /// of the last `settled_cycles` cycles, for the run to count as converged (dimensionless). Default
-    /// 0.005, in (0, 1).
+    /// Largest relative change of St, of the mean Cd and of every elastic body's settled amplitude,
+    /// between the newest estimate and every estimate of the last `settled_cycles` cycles, for the run to
+    /// count as converged (dimensionless). Default 0.005, in (0, 1).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// The span, in shedding cycles, over which the estimates must have stayed within `tolerance`.
@@ -107,9 +109,11 @@ impl SettlingRule {
         let relative = |a: f64, b: f64| (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
         let mut same_wake = true;
         let (mut st_change, mut cd_change) = (0.0f64, 0.0f64);
+        let mut amplitude_change = (!newest.amplitudes.is_empty()).then_some(0.0f64);
         for c in &checks[first..] {
             same_wake &= c.wake == newest.wake;
             cd_change = cd_change.max(relative(c.cd_mean, newest.cd_mean));
+            amplitude_change = amplitude_change.and_then(|change| amplitude_change_of(c, newest, change));
             if let (Some(a), Some(b)) = (c.strouhal, newest.strouhal) {
                 st_change = st_change.max(relative(a, b));
             } else if newest.wake == WakeKind::Periodic {
@@ -118,16 +122,34 @@ impl SettlingRule {
         }
         verdict.cd_change = Some(cd_change);
         verdict.st_change = (newest.wake == WakeKind::Periodic).then_some(st_change);
+        verdict.amplitude_change = amplitude_change;
+        let amplitudes_settled =
+            newest.amplitudes.is_empty() || amplitude_change.is_some_and(|a| a <= self.tolerance);
         verdict.settled = same_wake
             && verdict.cycles >= self.min_cycles
             && cd_change <= self.tolerance
-            && st_change <= self.tolerance;
+            && st_change <= self.tolerance
+            && amplitudes_settled;
         verdict
     }
 }
 
+/// `change` widened by check `c`'s largest relative amplitude change against `newest`, body by body; `None`
+/// (not settled) when either has a body without an estimate yet or the two list different bodies.
+fn amplitude_change_of(c: &SettlingCheck, newest: &SettlingCheck, change: f64) -> Option<f64> {
+    if c.amplitudes.len() != newest.amplitudes.len() {
+        return None;
+    }
+    c.amplitudes.iter().zip(&newest.amplitudes).try_fold(change, |change, (a, b)| {
+        let (a, b) = (a.as_ref()?, b.as_ref()?);
+        // Two bodies at rest (amplitude 0) have not changed.
+        let scale = b.abs().max(f64::MIN_POSITIVE);
+        Some(change.max(if a == b { 0.0 } else { (a - b).abs() / scale }))
+    })
+}
+
 /// One estimate of the running analysis, made at a check.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SettlingCheck {
     /// Time of the check (s).
     pub time: f64,
@@ -141,6 +163,11 @@ pub struct SettlingCheck {
     pub cycles: f64,
     /// Mean drag coefficient over the window.
     pub cd_mean: f64,
+    /// The settled amplitude ([`crate::settled_amplitude`], `A / L`) of every elastic body over the
+    /// window, in scene order; `None` for a body whose late window half holds too few cycles yet. Empty
+    /// without elastic bodies (and in checkpoints from before the amplitude was watched).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub amplitudes: Vec<Option<f64>>,
 }
 
 /// What [`SettlingRule::verdict`] found.
@@ -156,6 +183,10 @@ pub struct SettlingVerdict {
     pub st_change: Option<f64>,
     /// Largest relative change of the mean Cd over the settled span (when the span is covered).
     pub cd_change: Option<f64>,
+    /// Largest relative change of an elastic body's settled amplitude over the settled span (runs with
+    /// elastic bodies, once every body has an estimate at every check of the span).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude_change: Option<f64>,
 }
 
 #[cfg(test)]
@@ -181,6 +212,7 @@ mod tests {
                 strouhal: Some(st(t)),
                 cycles: (t - start) * st(t),
                 cd_mean: cd(t),
+                amplitudes: Vec::new(),
             });
             t += interval;
         }
@@ -253,6 +285,7 @@ mod tests {
                 strouhal: None,
                 cycles: 0.0,
                 cd_mean: 1.5,
+                amplitudes: Vec::new(),
             })
             .collect();
         let t = stop_time(&rule, &checks).expect("settles");
@@ -277,5 +310,37 @@ mod tests {
         let bad = SettlingRule { settled_cycles: f64::NAN, ..SettlingRule::default() };
         assert_eq!(bad.invalid_field().map(|f| f.0), Some("settled_cycles"));
         assert_eq!(SettlingRule::default().invalid_field(), None);
+    }
+
+    #[test]
+    fn a_growing_amplitude_keeps_a_run_going_whose_frequency_and_drag_have_settled() {
+        // St and Cd constant; the second elastic body's settled amplitude grows by 0.6 mm per second
+        // (A(t) = 0.3 (1 + 0.002 t)) until t = 120 s, then stays: over a 2-cycle span (10 s) the change is
+        // 1.6 % > 0.5 % while it grows. At t = 125 the span reaches back to 115 s (A(115) against A(120): 0.81 %),
+        // at 127.5 to 117.5 s (0.40 %): the first settled check.
+        let rule = SettlingRule::default();
+        let amplitude = |t: f64| 0.3 * (1.0 + 0.002 * t.min(120.0));
+        let mut checks = periodic(10.0, 300.0, |_| 0.2, |_| 1.3);
+        assert!((50.0..52.5).contains(&stop_time(&rule, &checks).unwrap()), "without the body: 8 cycles");
+        checks.iter_mut().for_each(|c| c.amplitudes = vec![Some(0.43), Some(amplitude(c.time))]);
+        let t = stop_time(&rule, &checks).expect("settles once the amplitude stops growing");
+        assert!((t - 127.5).abs() < 1e-9, "stopped at {t}");
+        let v = rule.verdict(&checks[..checks.iter().position(|c| c.time >= t).unwrap()], 1.0, 1.0);
+        assert!(v.amplitude_change.expect("estimated") > rule.tolerance, "{v:?}");
+    }
+
+    #[test]
+    fn a_body_without_an_amplitude_estimate_yet_does_not_stop_the_run() {
+        let rule = SettlingRule::default();
+        let mut checks = periodic(10.0, 200.0, |_| 0.2, |_| 1.3);
+        checks.iter_mut().for_each(|c| c.amplitudes = vec![Some(0.4)]);
+        let k = checks.len() - 2;
+        checks[k].amplitudes = vec![None];
+        let v = rule.verdict(&checks, 1.0, 1.0);
+        assert!(!v.settled && v.amplitude_change.is_none(), "{v:?}");
+        // Two bodies at rest (amplitude 0) have settled.
+        checks.iter_mut().for_each(|c| c.amplitudes = vec![Some(0.0), Some(0.0)]);
+        let v = rule.verdict(&checks, 1.0, 1.0);
+        assert!(v.settled && v.amplitude_change == Some(0.0), "{v:?}");
     }
 }

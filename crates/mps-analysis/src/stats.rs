@@ -113,7 +113,7 @@ pub fn force_statistics(
 }
 
 /// Indices of the largest and smallest sample of `y[lo..=hi]` (`hi` clamped to the end).
-fn extreme_indices(y: &[f64], lo: usize, hi: usize) -> (usize, usize) {
+pub(crate) fn extreme_indices(y: &[f64], lo: usize, hi: usize) -> (usize, usize) {
     let hi = hi.min(y.len() - 1);
     let mut i_max = lo;
     let mut i_min = lo;
@@ -130,7 +130,7 @@ fn extreme_indices(y: &[f64], lo: usize, hi: usize) -> (usize, usize) {
 
 /// Value at the vertex of the parabola through samples `j - 1, j, j + 1` (the sample itself at the ends
 /// or when the three points are collinear).
-fn refined_extreme(y: &[f64], j: usize) -> f64 {
+pub(crate) fn refined_extreme(y: &[f64], j: usize) -> f64 {
     if j == 0 || j + 1 >= y.len() {
         return y[j];
     }

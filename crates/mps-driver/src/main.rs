@@ -210,8 +210,9 @@ struct SceneArgs {
     /// Refuse a scene whose memory estimate exceeds this many MB (default: half of this machine's memory).
     #[arg(long, value_name = "MB")]
     max_memory: Option<f64>,
-    /// Cylinder scenes: stop once St and the mean Cd have settled (`setup.stop_when_converged`, with the
-    /// defaults unless the scene sets it); time.end stays the longest the run may last.
+    /// Cylinder scenes: stop once St and the mean Cd (and every elastic body's settled amplitude) have
+    /// settled (`setup.stop_when_converged`, with the defaults unless the scene sets it); time.end stays
+    /// the longest the run may last.
     #[arg(long)]
     until_converged: bool,
 }

@@ -25,8 +25,8 @@ pub struct Counts {
 pub enum StopReason {
     /// It reached `time.end`.
     EndTime,
-    /// The stopping rule `setup.stop_when_converged` found St and the mean Cd settled (details in
-    /// `metrics.settling`).
+    /// The stopping rule `setup.stop_when_converged` found St and the mean Cd (and every elastic body's
+    /// settled amplitude) settled (details in `metrics.settling`).
     Converged,
     /// An interrupt (Ctrl-C, SIGTERM) stopped it; it can be resumed.
     Interrupted,

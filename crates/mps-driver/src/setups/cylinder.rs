@@ -516,6 +516,13 @@ impl CylinderObserver {
             return None;
         }
         let c = self.analysis_of(n).coefficients?;
+        let window = self.time[..n].partition_point(|t| *t < self.analysis_start)..n;
+        let amplitudes = self
+            .motions
+            .iter()
+            .filter(|m| m.is_elastic())
+            .map(|m| m.settled_amplitude(&self.time, window.clone()).map(|s| s.amplitude))
+            .collect();
         self.settling.push(SettlingCheck {
             time: now,
             window: now - self.analysis_start,
@@ -523,6 +530,7 @@ impl CylinderObserver {
             strouhal: c.wake.strouhal,
             cycles: c.wake.shedding_cycles.unwrap_or(0.0),
             cd_mean: c.cd_mean,
+            amplitudes,
         });
         let verdict = rule.verdict(&self.settling, self.diameter, self.velocity);
         self.settling_verdict = Some(verdict);

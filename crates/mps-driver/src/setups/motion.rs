@@ -300,6 +300,12 @@ pub struct MotionMetrics {
     pub inline_mean: f64,
     /// `sqrt(2) rms(dx - mean dx) / L` in the window.
     pub inline_amplitude_rms: f64,
+    /// An elastic body's settled response ([`mps_analysis::settled_amplitude`], in `L`): the mean amplitude of
+    /// the whole cycles of `dy` (of `dx` for an in-line mount) in the window's late half, their spread and
+    /// trend (near zero once the response has stopped growing). Absent for other motions and while the late
+    /// half holds fewer than two cycles. The figure to compare with a published steady-state amplitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settled: Option<mps_analysis::SettledAmplitude>,
     /// Dominant frequency of `dy` in the window (Hz), when it oscillates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frequency: Option<f64>,
@@ -401,6 +407,30 @@ impl MotionHistory {
         self.velocity.push(DVec2::new(values[3], values[4]));
     }
 
+    /// Whether the fluid drives this body (an elastic mount).
+    pub(crate) fn is_elastic(&self) -> bool {
+        matches!(self.spec, BodyMotionSpec::Elastic { .. })
+    }
+
+    /// An elastic body's settled response over the samples `window` of `time`, on the axis its mount
+    /// moves along (`dy`, or `dx` for an in-line mount), in reference lengths; `None` for other motions and
+    /// while the window's late half holds too few cycles.
+    pub(crate) fn settled_amplitude(
+        &self,
+        time: &[f64],
+        window: std::ops::Range<usize>,
+    ) -> Option<mps_analysis::SettledAmplitude> {
+        let BodyMotionSpec::Elastic { dof, .. } = &self.spec else { return None };
+        let n = self.displacement.len().min(time.len());
+        let window = window.start.min(n)..window.end.min(n);
+        let l = self.reference_length;
+        let along: Vec<f64> = self.displacement[window.clone()]
+            .iter()
+            .map(|d| if *dof == MotionDof::InLine { d.x / l } else { d.y / l })
+            .collect();
+        mps_analysis::settled_amplitude(&time[window], &along).ok().flatten()
+    }
+
     /// The lock-in reading of a harmonic body's lift coefficient `lift` (one value per sample of `time`)
     /// over the samples `window`; none for other motions or when the window is too short for it (fewer
     /// than four forcing cycles).
@@ -458,6 +488,7 @@ impl MotionHistory {
             amplitude_rms: amplitude(&dy),
             inline_mean: mean(&dx),
             inline_amplitude_rms: amplitude(&dx),
+            settled: self.settled_amplitude(time, window.clone()),
             frequency,
             natural_frequency: self.natural_frequency,
             frequency_ratio: frequency.zip(self.natural_frequency).map(|(f, f_n)| f / f_n),
@@ -694,5 +725,34 @@ mod tests {
         };
         let e = m.bodies[0].motion.as_ref().unwrap().energy.unwrap();
         assert!(e.residual.abs() < 1e-12 && e.work == s.work, "{e:?}");
+    }
+
+    /// An elastic body's settled response is read on the axis its mount moves along, in reference
+    /// lengths; other motions have none. Synthetic poses: a transverse cycle of 0.6 m on a body of L = 2
+    /// (0.3 L) and an in-line one of 0.1 m beside it.
+    #[test]
+    fn the_settled_amplitude_is_read_along_the_mount_in_reference_lengths() {
+        use super::{BodyMotionSpec, MotionDof, MotionHistory};
+        let elastic =
+            |dof| BodyMotionSpec::Elastic { mass_ratio: 3.0, reduced_velocity: 5.0, damping_ratio: 0.0, dof };
+        let time: Vec<f64> = (0..=6000).map(|i| i as f64 * 0.005).collect();
+        let pose = |t: f64| {
+            let phase = 2.0 * std::f64::consts::PI * 0.5 * t;
+            DVec2::new(0.05 + 0.1 * phase.cos(), 0.6 * phase.sin())
+        };
+        for (spec, expected) in [
+            (elastic(MotionDof::Transverse), Some(0.3)),
+            (elastic(MotionDof::Both), Some(0.3)),
+            (elastic(MotionDof::InLine), Some(0.05)),
+            (BodyMotionSpec::Rotation { rate: 1.0 }, None),
+        ] {
+            let mut h = MotionHistory::new("c", ids::FIRST_BODY, &spec, 2.0, 3.0);
+            h.displacement = time.iter().map(|&t| pose(t)).collect();
+            let settled = h.settled_amplitude(&time, 1000..time.len()).map(|s| s.amplitude);
+            match (settled, expected) {
+                (Some(a), Some(e)) => assert!((a - e).abs() < 1e-9, "{spec:?}: {a} against {e}"),
+                (a, e) => assert_eq!(a, e, "{spec:?}"),
+            }
+        }
     }
 }
