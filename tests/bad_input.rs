@@ -66,6 +66,8 @@ fn broken_scene_files_are_refused_with_the_place_and_the_field() {
     let shear = std::fs::read_to_string(case("shear_wave")).unwrap();
     let cylinder = std::fs::read_to_string(case("cylinder")).unwrap();
     let couette = std::fs::read_to_string(case("couette")).unwrap();
+    let oscillating = std::fs::read_to_string(case("oscillating")).unwrap();
+    let viv = std::fs::read_to_string(case("viv")).unwrap();
     let rows: Vec<(&str, String, Vec<&str>)> = vec![
         ("syntax", "Scene(name: \"x\", spacing: 0.02,, )".into(), vec!["syntax.ron:1:"]),
         ("empty", String::new(), vec!["empty.ron:"]),
@@ -89,6 +91,16 @@ fn broken_scene_files_are_refused_with_the_place_and_the_field() {
             vec!["setup.analysis_start"],
         ),
         ("still plate", couette.replace("wall_speed: 0.05,", "wall_speed: 0.0,"), vec!["setup.wall_speed"]),
+        (
+            "negative fixed lift",
+            oscillating.replace("ramp: 2.0)", "ramp: 2.0, shedding_lift: Some(-0.3))"),
+            vec!["setup.bodies[0].motion.shedding_lift", "positive"],
+        ),
+        (
+            "light body",
+            viv.replace("mass_ratio: 10.0", "mass_ratio: 0.5"),
+            vec!["setup.bodies[0].motion.mass_ratio", "exceed 1"],
+        ),
         ("name ..", shear.replace("\"shear_wave\"", "\"../x\""), vec!["name", "folder"]),
         ("name absolute", shear.replace("\"shear_wave\"", "\"/abs\""), vec!["name", "folder"]),
         ("not a scene", "[1, 2, 3]".into(), vec!["not a scene.ron:"]),

@@ -130,6 +130,7 @@ pub(crate) fn lockin(args: LockinArgs) -> Result<()> {
             direction: MotionAxis::Transverse,
             start,
             ramp,
+            shedding_lift: Some(args.shedding_lift),
         };
         let name = format!("lockin-f{}", label(r));
         let run = study.case(&name, &format!("f{}", label(r)), format!("f/f_St0 {r}"), motion)?;
@@ -265,7 +266,11 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
         };
         let motion = s.metrics.cylinder().and_then(|c| c.bodies.first()).and_then(|b| b.motion.as_ref());
         let wake = motion.and_then(|m| m.wake_peak);
-        let wake_to_natural = wake.zip(settings.shedding_lift).map(|(w, natural)| w.amplitude / natural);
+        // The summary's own reading where the case's scene gave the fixed lift (studies since session 22),
+        // else the study's.
+        let wake_to_natural = wake.and_then(|w| {
+            w.ratio_to_natural.or_else(|| settings.shedding_lift.map(|natural| w.amplitude / natural))
+        });
         let k = runner::cylinder_coefficients(&s);
         if !s.status.is_ok() {
             eprintln!("lockin: f/f_St0 {}: {}", case.frequency_ratio, s.status);
@@ -325,8 +330,10 @@ fn collect(cases: &[Case], out: &Path, settings: &Settings, reference: Option<&P
     draw_files(&rows, &matching, out)
 }
 
-/// The study's lock-in cell: the summary's `locked_in` (the wake peak against the forced one), overruled
-/// when the wake peak holds the threshold's share of the fixed cylinder's lift or more.
+/// The study's lock-in cell: the summary's `locked_in`, overruled when the wake peak holds the threshold's
+/// share of the fixed cylinder's lift or more. The cases' scenes give that lift (`shedding_lift`), so the
+/// summaries of studies since session 22 already read it and this changes nothing there; a study run
+/// before (whose summaries read the wake against the forced peak alone) is corrected on collection.
 fn verdict(locked_in: Option<bool>, wake_to_natural: Option<f64>) -> String {
     match locked_in {
         Some(true) if wake_to_natural.is_some_and(|r| r >= mps_analysis::LOCK_IN_THRESHOLD) => {

@@ -57,6 +57,14 @@ pub struct LockInParams {
     pub max_frequency_hz: f64,
     /// `ratio_to_forced` below which the wake counts as locked ([`LOCK_IN_THRESHOLD`]).
     pub threshold: f64,
+    /// The same body's lift amplitude when it is held fixed in the same flow (its free shedding), if
+    /// known. With it a wake peak also has to stay below `threshold` of this to read as locked: the forced
+    /// peak holds the body's inertial reaction, which grows as `f^2`, so above the natural frequency the
+    /// ratio to it alone reads a wake that sheds at its own frequency with most of its free lift as
+    /// locked (docs/validation.md, "Forced oscillation with the default scheme"). [`LockInParams::new`]:
+    /// none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub natural_amplitude: Option<f64>,
 }
 
 impl LockInParams {
@@ -67,6 +75,7 @@ impl LockInParams {
             min_frequency_hz: 0.25 * forcing_hz,
             max_frequency_hz: 4.0 * forcing_hz,
             threshold: LOCK_IN_THRESHOLD,
+            natural_amplitude: None,
         }
     }
 
@@ -78,7 +87,15 @@ impl LockInParams {
             "the lower end of the wake-peak search must be finite and non-negative",
             "the upper end of the wake-peak search must exceed min_frequency_hz",
         )?;
-        check_positive("threshold", self.threshold, "the lock-in threshold must be positive (default 0.4)")
+        check_positive("threshold", self.threshold, "the lock-in threshold must be positive (default 0.4)")?;
+        match self.natural_amplitude {
+            Some(a) => check_positive(
+                "natural_amplitude",
+                a,
+                "the fixed body's lift amplitude must be positive and finite (or left out)",
+            ),
+            None => Ok(()),
+        }
     }
 }
 
@@ -100,6 +117,9 @@ pub struct WakePeak {
     pub amplitude: f64,
     /// `amplitude` over the forced peak's amplitude.
     pub ratio_to_forced: f64,
+    /// `amplitude` over [`LockInParams::natural_amplitude`], when it is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio_to_natural: Option<f64>,
 }
 
 /// What [`lock_in`] read.
@@ -110,7 +130,8 @@ pub struct LockIn {
     /// The largest local maximum in the search band outside every forcing harmonic's main lobe (none when
     /// the band holds no local maximum).
     pub wake: Option<WakePeak>,
-    /// `wake.ratio_to_forced < threshold` (true when there is no wake peak).
+    /// `wake.ratio_to_forced < threshold` and, when the fixed body's lift is given, `wake.ratio_to_natural
+    /// < threshold` (true when there is no wake peak).
     pub locked_in: bool,
     /// The half-width of the excluded band around each harmonic (Hz): the Hann main lobe `2 / T`, `T`
     /// the duration. A wake peak closer than this to a harmonic cannot be told from it.
@@ -182,8 +203,11 @@ pub fn lock_in(times: &[f64], signal: &[f64], params: &LockInParams) -> Result<L
             frequency: bin(k),
             amplitude: amplitude[k],
             ratio_to_forced: amplitude[k] / forced.amplitude,
+            ratio_to_natural: params.natural_amplitude.map(|a| amplitude[k] / a),
         });
-    let locked_in = wake.is_none_or(|w| w.ratio_to_forced < params.threshold);
+    let locked_in = wake.is_none_or(|w| {
+        w.ratio_to_forced < params.threshold && w.ratio_to_natural.is_none_or(|r| r < params.threshold)
+    });
     Ok(LockIn { forced, wake, locked_in, exclusion_hz })
 }
 
@@ -319,5 +343,34 @@ mod tests {
         // A silent signal: no peak at all, so nothing unlocks it.
         let r = lock_in(&t, &vec![0.0; t.len()], &LockInParams::new(0.5)).unwrap();
         assert!(r.wake.is_none() && r.locked_in);
+    }
+
+    /// A strong forced peak (the inertial reaction of a forcing above the natural frequency, here 1.9 at
+    /// 0.86 Hz) beside a wake that sheds at its own 0.6 Hz with 0.23, 61 % of the fixed body's lift of
+    /// 0.371 (the 1.4 f_St0 case of docs/validation.md): the ratio to the forced peak alone (0.12) reads
+    /// locked; with the fixed lift given the wake reads unlocked. A wake peak well below the fixed lift
+    /// stays locked either way; a bad fixed lift is an error.
+    #[test]
+    fn a_wake_shedding_with_most_of_its_free_lift_is_not_locked_whatever_the_forced_peak() {
+        let (f0, fw) = (0.862, 0.603);
+        let natural = 0.371;
+        for (wake, locked) in [(0.61 * natural, false), (0.16 * natural, true)] {
+            let (t, y) =
+                series(22.0, |t| 1.909 * (2.0 * PI * f0 * t).sin() + wake * (2.0 * PI * fw * t).cos());
+            let alone = lock_in(&t, &y, &LockInParams::new(f0)).unwrap();
+            assert!(alone.locked_in && alone.wake.unwrap().ratio_to_natural.is_none(), "{alone:?}");
+            let params = LockInParams { natural_amplitude: Some(natural), ..LockInParams::new(f0) };
+            let r = lock_in(&t, &y, &params).unwrap();
+            let w = r.wake.unwrap();
+            // The wake peak within the scalloping loss and the forced tone's side lobe.
+            let bound = (0.0025 * wake + HANN_SIDE_LOBE * 1.909) / natural;
+            assert!((w.ratio_to_natural.unwrap() - wake / natural).abs() < bound, "{w:?}");
+            assert_eq!(r.locked_in, locked, "{r:?}");
+        }
+        let (t, y) = series(22.0, |t| (2.0 * PI * f0 * t).sin());
+        for bad in [0.0, -1.0, f64::NAN] {
+            let params = LockInParams { natural_amplitude: Some(bad), ..LockInParams::new(f0) };
+            assert!(lock_in(&t, &y, &params).is_err(), "{bad}");
+        }
     }
 }

@@ -38,9 +38,9 @@ pub struct SettlingRule {
     /// the window must last as many periods `D / (0.2 U)`). Default 8, at least 2.
     #[serde(default = "default_min_cycles")]
     pub min_cycles: f64,
-    /// Largest relative change of St, of the mean Cd and of every elastic body's settled amplitude,
-    /// between the newest estimate and every estimate of the last `settled_cycles` cycles, for the run to
-    /// count as converged (dimensionless). Default 0.005, in (0, 1).
+    /// Largest relative change of each running estimate (St; the mean Cd; every elastic body's settled
+    /// amplitude), between the newest estimate and every estimate of the last `settled_cycles` cycles, for
+    /// the run to count as converged (dimensionless). Default 0.005, in (0, 1).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// The span, in shedding cycles, over which the estimates must have stayed within `tolerance`.

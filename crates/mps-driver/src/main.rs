@@ -524,6 +524,7 @@ fn main() -> Result<()> {
                 settling_replay,
                 bodies: observer.further_analyses(),
                 lock_in: observer.lock_in_readings(),
+                settled: observer.settled_amplitudes(usize::MAX),
             };
             let text = serde_json::to_string_pretty(&analysis)?;
             mps_io::write_atomic(&dir.join("analysis.json"), text.as_bytes())?;

@@ -310,9 +310,9 @@ pub struct CylinderSetup {
     /// `15 D / U`.
     #[serde(default)]
     pub analysis_start: Option<f64>,
-    /// Stop the run once its Strouhal number and mean drag have settled
-    /// ([`mps_analysis::SettlingRule`]: at least `min_cycles` shedding cycles in the analysis window, and
-    /// both estimates within `tolerance` over the last `settled_cycles` cycles); `time.end` stays the
+    /// Stop the run once its Strouhal number and mean drag (and every elastic body's settled amplitude)
+    /// have settled ([`mps_analysis::SettlingRule`]: at least `min_cycles` shedding cycles in the analysis
+    /// window, and the estimates within `tolerance` over the last `settled_cycles` cycles); `time.end` stays the
     /// longest the run may last. `None` (default) runs to `time.end`; `mps-driver run --until-converged`
     /// sets `Some(())`, all defaults. Why a run stopped is `stop_reason` in `summary.json`.
     #[serde(default)]

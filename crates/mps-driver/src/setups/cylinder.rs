@@ -361,6 +361,9 @@ pub struct SettlingReplay {
     pub verdict: Option<SettlingVerdict>,
     /// The analysis of the samples up to the stop.
     pub analysis: CylinderAnalysis,
+    /// Every elastic body's settled response up to the stop, by name (absent without one).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settled: Vec<(String, mps_analysis::SettledAmplitude)>,
 }
 
 /// `analysis.json` of `mps-driver analyse`: the analysis of a run's `forces.csv`.
@@ -382,6 +385,10 @@ pub struct ForcesAnalysis {
     /// The lock-in reading of every body in prescribed harmonic motion, by name (absent without one).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub lock_in: Vec<(String, mps_analysis::LockIn)>,
+    /// Every elastic body's settled response over the analysis window, by name (absent without one, or
+    /// while the window's late half holds too few cycles).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub settled: Vec<(String, mps_analysis::SettledAmplitude)>,
 }
 
 impl CylinderObserver {
@@ -516,7 +523,7 @@ impl CylinderObserver {
             return None;
         }
         let c = self.analysis_of(n).coefficients?;
-        let window = self.time[..n].partition_point(|t| *t < self.analysis_start)..n;
+        let window = self.window_of(n);
         let amplitudes = self
             .motions
             .iter()
@@ -725,7 +732,13 @@ impl CylinderObserver {
 
     /// Indices of the history in the analysis window.
     fn window(&self) -> std::ops::Range<usize> {
-        self.time.partition_point(|t| *t < self.analysis_start)..self.time.len()
+        self.window_of(self.time.len())
+    }
+
+    /// The analysis window's samples among the first `n`.
+    fn window_of(&self, n: usize) -> std::ops::Range<usize> {
+        let n = n.min(self.time.len());
+        self.time[..n].partition_point(|t| *t < self.analysis_start)..n
     }
 
     /// The momentum budget over the analysis window ([`super::budget`]).
@@ -828,6 +841,7 @@ impl CylinderObserver {
                         samples,
                         verdict,
                         analysis: self.analysis_of(n),
+                        settled: self.settled_amplitudes(n),
                     };
                 }
             }
@@ -838,6 +852,7 @@ impl CylinderObserver {
             samples,
             verdict,
             analysis: self.analysis(),
+            settled: self.settled_amplitudes(samples),
         }
     }
 
@@ -879,6 +894,16 @@ impl CylinderObserver {
         }
         let flow = self.flow();
         self.others.iter().find(|o| o.id() == id).map_or_else(Vec::new, |o| o.lift_coefficient(&flow, n))
+    }
+
+    /// Every elastic body's settled response over the analysis window of the first `n` samples, by name
+    /// (the bodies whose late window half holds too few cycles left out).
+    pub fn settled_amplitudes(&self, n: usize) -> Vec<(String, mps_analysis::SettledAmplitude)> {
+        let window = self.window_of(n);
+        self.motions
+            .iter()
+            .filter_map(|m| Some((m.name.clone(), m.settled_amplitude(&self.time, window.clone())?)))
+            .collect()
     }
 
     /// The lock-in reading of every body in prescribed harmonic motion, by name

@@ -37,6 +37,12 @@ pub enum BodyMotionSpec {
         /// Duration of the linear amplitude ramp after `start` (s); 0 for none. Default 0.
         #[serde(default)]
         ramp: f64,
+        /// The fixed body's lift coefficient amplitude in this flow (`metrics.cl_amplitude` of a fixed
+        /// run) for the lock-in reading: with it a wake peak must also stay below 0.4 of this to count as
+        /// locked (`mps_analysis::LockInParams::natural_amplitude`; without it a forcing well above the
+        /// natural frequency reads as locked whatever the wake does). Default `None`.
+        #[serde(default)]
+        shedding_lift: Option<f64>,
     },
     /// A constant rotation about the placement point from t = 0.
     Rotation {
@@ -134,7 +140,15 @@ impl BodyMotionSpec {
         };
         match self {
             BodyMotionSpec::Fixed => Ok(()),
-            BodyMotionSpec::Harmonic { amplitude, frequency, phase, start, ramp, .. } => {
+            BodyMotionSpec::Harmonic { amplitude, frequency, phase, start, ramp, shedding_lift, .. } => {
+                if let Some(lift) = shedding_lift {
+                    finite(
+                        "shedding_lift",
+                        *lift,
+                        f64::MIN_POSITIVE,
+                        "must be a positive lift coefficient amplitude (or left out)",
+                    )?;
+                }
                 finite("amplitude", *amplitude, 0.0, "must be a finite length >= 0 (m)")?;
                 finite(
                     "frequency",
@@ -216,7 +230,7 @@ impl BodyMotionSpec {
     pub(crate) fn rigid_motion(&self, length: f64, velocity: f64, density: f64) -> RigidMotion {
         match self {
             BodyMotionSpec::Fixed => RigidMotion::Fixed,
-            BodyMotionSpec::Harmonic { amplitude, frequency, phase, direction, start, ramp } => {
+            BodyMotionSpec::Harmonic { amplitude, frequency, phase, direction, start, ramp, .. } => {
                 RigidMotion::Harmonic {
                     amplitude: *amplitude,
                     frequency: *frequency,
@@ -337,7 +351,9 @@ pub struct MotionMetrics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wake_peak: Option<mps_analysis::WakePeak>,
     /// `wake_peak.ratio_to_forced < mps_analysis::LOCK_IN_THRESHOLD` (0.4; its justification is in its
-    /// doc and in docs/validation.md, "Moving bodies"): the wake sheds at the forcing frequency.
+    /// doc and in docs/validation.md, "Moving bodies") and, when the motion gives the fixed body's lift
+    /// (`shedding_lift`), `wake_peak.ratio_to_natural` below it too: the wake sheds at the forcing
+    /// frequency.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub locked_in: Option<bool>,
     /// An elastic body's energy balance since the start: work of the fluid force, damper loss, kinetic
@@ -441,9 +457,14 @@ impl MotionHistory {
         lift: &[f64],
     ) -> Option<mps_analysis::LockIn> {
         let f0 = self.spec.forcing_frequency()?;
+        let natural_amplitude = match self.spec {
+            BodyMotionSpec::Harmonic { shedding_lift, .. } => shedding_lift,
+            _ => None,
+        };
         let n = time.len().min(lift.len());
         let window = window.start.min(n)..window.end.min(n);
-        mps_analysis::lock_in(&time[window.clone()], &lift[window], &mps_analysis::LockInParams::new(f0)).ok()
+        let params = mps_analysis::LockInParams { natural_amplitude, ..mps_analysis::LockInParams::new(f0) };
+        mps_analysis::lock_in(&time[window.clone()], &lift[window], &params).ok()
     }
 
     /// The figures over the samples `window` of `time`, with the body's Strouhal number `strouhal` (from
