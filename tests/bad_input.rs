@@ -93,7 +93,7 @@ fn broken_scene_files_are_refused_with_the_place_and_the_field() {
         ("still plate", couette.replace("wall_speed: 0.05,", "wall_speed: 0.0,"), vec!["setup.wall_speed"]),
         (
             "negative fixed lift",
-            oscillating.replace("ramp: 2.0)", "ramp: 2.0, shedding_lift: Some(-0.3))"),
+            oscillating.replace("shedding_lift: Some(0.371)", "shedding_lift: Some(-0.3)"),
             vec!["setup.bodies[0].motion.shedding_lift", "positive"],
         ),
         (
