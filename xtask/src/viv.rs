@@ -157,7 +157,7 @@ pub(crate) fn label(u: f64) -> String {
 
 /// `cargo xtask viv`.
 pub(crate) fn viv(args: VivArgs) -> Result<()> {
-    let mount = Mount { mass_ratio: args.mass_ratio, damping_ratio: args.damping_ratio };
+    let mount = Mount { mass_ratio: args.mass_ratio, damping_ratio: args.damping_ratio, reynolds: None };
     if let Some(table) = &args.replot {
         return replot(table, args.out.as_deref(), mount, args.reference.as_deref());
     }
@@ -207,11 +207,21 @@ pub(crate) fn viv(args: VivArgs) -> Result<()> {
     })
 }
 
-/// The study's mass and damping ratios, which select the reference points.
+/// The study's mass and damping ratios and its Reynolds number (read from the cases once they ran), which
+/// select the reference points.
 #[derive(Clone, Copy, Debug)]
 struct Mount {
     mass_ratio: f64,
     damping_ratio: f64,
+    reynolds: Option<f64>,
+}
+
+impl Mount {
+    /// This mount at the Reynolds number its cases ran at (the first case that reports one; all cases of
+    /// a study share it). A table from before the column leaves it unknown, and then Re selects nothing.
+    fn at_reynolds_of(self, rows: &[VivRow]) -> Self {
+        Self { reynolds: rows.iter().find_map(|r| r.reynolds), ..self }
+    }
 }
 
 /// `cargo xtask collect` of a VIV study.
@@ -234,7 +244,7 @@ pub(crate) fn collect_study(
         .zip(cases)
         .map(|(&u, c)| Case { reduced_velocity: u, dir: dir.join(&c.dir) })
         .collect();
-    collect(&cases, dir, Mount { mass_ratio, damping_ratio }, None)
+    collect(&cases, dir, Mount { mass_ratio, damping_ratio, reynolds: None }, None)
 }
 
 /// How a reference number was read from its source.
@@ -265,10 +275,12 @@ struct VivReference {
 /// A reference row belongs to the study when its mass ratio is within 10 % of the study's (the response
 /// changes slowly with m* at fixed m* zeta, and published runs quote m* to two digits) and its damping
 /// ratio within 0.005 (zero damping is usually quoted as 0; 0.005 keeps lightly damped rigs apart from
-/// moderately damped ones).
+/// moderately damped ones), and, once the study's Reynolds number is known, its Re within 5 % (the
+/// laminar response changes with Re: Re 150 benchmarks are no reference for a run at Re 100).
 fn matches_run(r: &VivReference, mount: Mount) -> bool {
     (r.mass_ratio - mount.mass_ratio).abs() <= 0.1 * mount.mass_ratio.abs()
         && (r.damping_ratio - mount.damping_ratio).abs() <= 0.005
+        && mount.reynolds.is_none_or(|re| (r.reynolds - re).abs() <= 0.05 * re)
 }
 
 /// The rows of a reference CSV file with a header; an error names the file, the line and the column.
@@ -332,6 +344,9 @@ struct VivRow {
     #[serde(serialize_with = "tables::fixed::<1, _>")]
     wall_seconds: f64,
     status: String,
+    /// The case's Reynolds number (`metrics.reynolds`), which selects the reference points.
+    #[serde(default, serialize_with = "tables::fixed_or_empty::<1, _>")]
+    reynolds: Option<f64>,
 }
 
 impl VivRow {
@@ -341,7 +356,10 @@ impl VivRow {
         self.amplitude_settled.or(self.amplitude_max)
     }
 
-    const HEADER: [&str; 13] = [
+    /// `viv.md`'s header: one column per field of [`VivRow::HEADER`], in its order.
+    const MARKDOWN_HEADER: &str = "| U* | A/D settled | trend | A/D max | A/D (rms x sqrt 2) | f / f_n | St | Cd mean | energy residual | steps | simulated s | wall s | status | Re |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+
+    const HEADER: [&str; 14] = [
         "reduced_velocity",
         "amplitude_settled",
         "amplitude_trend",
@@ -355,6 +373,7 @@ impl VivRow {
         "simulated_time",
         "wall_seconds",
         "status",
+        "reynolds",
     ];
 }
 
@@ -387,11 +406,11 @@ fn collect(cases: &[Case], out: &Path, mount: Mount, reference: Option<&Path>) -
             simulated_time: s.simulated_time,
             wall_seconds: s.wall_seconds,
             status: s.status.to_string().replace(',', ";"),
+            reynolds: cylinder.map(|c| c.analysis.reynolds),
         });
     }
-    let mut md = String::from(
-        "| U* | A/D settled | trend | A/D max | A/D (rms x sqrt 2) | f / f_n | St | Cd mean | energy residual | steps | simulated s | wall s | status |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
+    let mount = mount.at_reynolds_of(&rows);
+    let mut md = String::from(VivRow::MARKDOWN_HEADER);
     for row in &rows {
         md.push_str(&tables::markdown_line(&tables::cells(row)?));
     }
@@ -429,13 +448,18 @@ fn replot(table: &Path, out: Option<&Path>, mount: Mount, reference: Option<&Pat
         None => table.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf),
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let (_, matching) = matching_reference(reference, mount)?;
+    let (_, matching) = matching_reference(reference, mount.at_reynolds_of(&rows))?;
     let points: Vec<(f64, Option<f64>, Option<f64>)> =
         rows.iter().map(|r| (r.reduced_velocity, r.plotted_amplitude(), r.frequency_ratio)).collect();
     draw_files(&points, &matching, &out)?;
     eprintln!("viv: wrote {} and {}", out.join("viv.png").display(), out.join("viv.svg").display());
     Ok(())
 }
+
+/// Largest `|U* - reference U*|` at which `viv.md` sets a simulated case beside a reference point: a
+/// response changes by a factor across a unit of U* at the edges of the lock-in range, so a farther
+/// case is no comparison.
+const NEAREST_REDUCED_VELOCITY: f64 = 0.25;
 
 /// The reference part of `viv.md`: the matching points beside the simulated values at the nearest U*.
 fn reference_section(
@@ -444,7 +468,10 @@ fn reference_section(
     path: Option<&Path>,
     mount: Mount,
 ) -> String {
-    let run = format!("m* = {}, zeta = {}", mount.mass_ratio, mount.damping_ratio);
+    let run = match mount.reynolds {
+        Some(re) => format!("m* = {}, zeta = {}, Re = {re}", mount.mass_ratio, mount.damping_ratio),
+        None => format!("m* = {}, zeta = {}", mount.mass_ratio, mount.damping_ratio),
+    };
     let Some(path) = path else {
         return format!(
             "\nNo reference points: docs/data/viv_reference.csv does not exist, so none is compared with {run}.\n"
@@ -452,25 +479,28 @@ fn reference_section(
     };
     if matching.is_empty() {
         return format!(
-            "\nNo reference point of {} matches {run} (mass ratio within 10 %, damping ratio within 0.005): \
-             nothing is compared.\n",
+            "\nNo reference point of {} matches {run} (mass ratio within 10 %, damping ratio within 0.005, Re \
+             within 5 %): nothing is compared.\n",
             path.display()
         );
     }
     let mut s = format!(
-        "\nReference points of {} matching {run} (mass ratio within 10 %, damping ratio within 0.005), beside \
-         the simulated case at the nearest U*:\n\n\
+        "\nReference points of {} matching {run} (mass ratio within 10 %, damping ratio within 0.005, Re within 5 %), beside \
+         the simulated case at the nearest U* (within {NEAREST_REDUCED_VELOCITY}; blank when none is):\n\n\
          | source | m* | zeta | Re | U* | A/D | f / f_n | how | simulated U* | simulated A/D settled | trend | simulated A/D max | simulated f / f_n |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         path.display()
     );
     let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.4}"));
     for r in matching {
-        let nearest = rows.iter().min_by(|a, b| {
-            (a.reduced_velocity - r.reduced_velocity)
-                .abs()
-                .total_cmp(&(b.reduced_velocity - r.reduced_velocity).abs())
-        });
+        let nearest = rows
+            .iter()
+            .min_by(|a, b| {
+                (a.reduced_velocity - r.reduced_velocity)
+                    .abs()
+                    .total_cmp(&(b.reduced_velocity - r.reduced_velocity).abs())
+            })
+            .filter(|n| (n.reduced_velocity - r.reduced_velocity).abs() <= NEAREST_REDUCED_VELOCITY);
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {:?} | {} | {} | {} | {} | {} |\n",
             r.source,
@@ -653,6 +683,11 @@ mod tests {
         assert_eq!(text.lines().next().unwrap(), VivRow::HEADER.join(","));
         assert_eq!(tables::cells(&row).unwrap()[1], "0.5000");
         assert_eq!(tables::cells(&row).unwrap()[2], "0.010");
+        let columns = |line: &str| line.matches('|').count() - 1;
+        let mut md = VivRow::MARKDOWN_HEADER.lines();
+        assert_eq!(columns(md.next().unwrap()), VivRow::HEADER.len());
+        assert_eq!(columns(md.next().unwrap()), VivRow::HEADER.len());
+        assert_eq!(columns(&tables::markdown_line(&tables::cells(&row).unwrap())), VivRow::HEADER.len());
     }
 
     /// A table written before the settled amplitude existed still replots, from its largest excursion;
@@ -691,6 +726,7 @@ mod tests {
             simulated_time: 1.0,
             wall_seconds: 1.0,
             status: "ok".into(),
+            reynolds: Some(100.0),
         }
     }
 
@@ -714,7 +750,12 @@ mod tests {
         let all: Vec<VivReference> = read_reference_csv(&file).unwrap();
         assert_eq!(all.len(), 4);
         assert_eq!(all[1].frequency_ratio, None);
-        let mount = Mount { mass_ratio: 10.0, damping_ratio: 0.0 };
+        let mount = Mount { mass_ratio: 10.0, damping_ratio: 0.0, reynolds: None };
+        // A study at Re 150 has none of these Re 100 points; at Re 100 (or Re unknown) two match.
+        let at_150 = Mount { reynolds: Some(150.0), ..mount };
+        assert!(!all.iter().any(|r| matches_run(r, at_150)));
+        assert_eq!(mount.at_reynolds_of(&[row(5.0, 0.4)]).reynolds, Some(100.0));
+        let mount = mount.at_reynolds_of(&[row(5.0, 0.4)]);
         let matching: Vec<VivReference> = all.into_iter().filter(|r| matches_run(r, mount)).collect();
         assert_eq!(matching.len(), 2, "{matching:?}");
         assert!(matching.iter().all(|r| r.source == "synthetic A"));
@@ -726,7 +767,8 @@ mod tests {
             ),
             "{text}"
         );
-        assert!(text.contains("| 8 | 0.1 |  | Plot | 7.00 |"), "{text}");
+        // U* 8 has no simulated case within 0.25 (the nearest is 7): its simulated cells stay blank.
+        assert!(text.contains("| 8 | 0.1 |  | Plot |  |  |  |  |  |"), "{text}");
         let none = reference_section(&[], &rows, Some(&file), mount);
         assert!(none.contains("No reference point") && none.contains("m* = 10, zeta = 0"), "{none}");
         // A drawing with reference points goes through (both panels, the legend).
