@@ -638,7 +638,7 @@ fn draw_legend<DB: DrawingBackend>(
         "No reference points drawn: none in docs/data/viv_reference.csv matches this m* and zeta (viv.md \
          says which file was read)."
     } else {
-        "Triangles: published points at this m* and zeta, by source (viv.md lists them with how each was read)."
+        "Triangles: published points at this m*, zeta and Re, by source (viv.md lists them with how each was read)."
     };
     foot.draw(&Text::new(note, (14, row_y(sources.len() + 1)), ("sans-serif", 13)))
 }
