@@ -142,9 +142,8 @@ fn amplitude_change_of(c: &SettlingCheck, newest: &SettlingCheck, change: f64) -
     }
     c.amplitudes.iter().zip(&newest.amplitudes).try_fold(change, |change, (a, b)| {
         let (a, b) = (a.as_ref()?, b.as_ref()?);
-        // Two bodies at rest (amplitude 0) have not changed.
-        let scale = b.abs().max(f64::MIN_POSITIVE);
-        Some(change.max(if a == b { 0.0 } else { (a - b).abs() / scale }))
+        // The floor keeps two bodies at rest (amplitude 0) at no change.
+        Some(change.max((a - b).abs() / b.abs().max(f64::MIN_POSITIVE)))
     })
 }
 

@@ -437,8 +437,7 @@ impl MotionHistory {
         window: std::ops::Range<usize>,
     ) -> Option<mps_analysis::SettledAmplitude> {
         let BodyMotionSpec::Elastic { dof, .. } = &self.spec else { return None };
-        let n = self.displacement.len().min(time.len());
-        let window = window.start.min(n)..window.end.min(n);
+        let window = clamped(window, self.displacement.len().min(time.len()));
         let l = self.reference_length;
         let along: Vec<f64> = self.displacement[window.clone()]
             .iter()
@@ -461,8 +460,7 @@ impl MotionHistory {
             BodyMotionSpec::Harmonic { shedding_lift, .. } => shedding_lift,
             _ => None,
         };
-        let n = time.len().min(lift.len());
-        let window = window.start.min(n)..window.end.min(n);
+        let window = clamped(window, time.len().min(lift.len()));
         let params = mps_analysis::LockInParams { natural_amplitude, ..mps_analysis::LockInParams::new(f0) };
         mps_analysis::lock_in(&time[window.clone()], &lift[window], &params).ok()
     }
@@ -480,8 +478,7 @@ impl MotionHistory {
         sim: &Simulation,
     ) -> MotionMetrics {
         let l = self.reference_length;
-        let n = self.displacement.len().min(time.len());
-        let window = window.start.min(n)..window.end.min(n);
+        let window = clamped(window, self.displacement.len().min(time.len()));
         let dy: Vec<f64> = self.displacement[window.clone()].iter().map(|d| d.y / l).collect();
         let dx: Vec<f64> = self.displacement[window.clone()].iter().map(|d| d.x / l).collect();
         let mean = |v: &[f64]| if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 };
@@ -522,6 +519,12 @@ impl MotionHistory {
             energy,
         }
     }
+}
+
+/// `window` cut to the first `n` samples (the series a window indexes may be shorter than the time axis
+/// while a run is being reloaded).
+fn clamped(window: std::ops::Range<usize>, n: usize) -> std::ops::Range<usize> {
+    window.start.min(n)..window.end.min(n)
 }
 
 #[cfg(test)]
